@@ -1,0 +1,1 @@
+"""The PyBullet world: physics, camera and heightmaps, object sets, scenes."""

@@ -1,0 +1,1 @@
+"""Scenario definitions, the committed object sets and the fixed evaluation scenes."""
