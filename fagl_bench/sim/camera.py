@@ -1,0 +1,146 @@
+"""The fixed RGB-D camera and the vertical projection of its point cloud into heightmaps.
+
+`Camera.capture` renders colour, depth and segmentation with PyBullet's CPU renderer;
+`project_heightmaps` back-projects the depth image to world points and keeps, for every 2 mm
+cell of the workspace, the highest point (its height above the tray floor, its colour and the
+body it belongs to). Cells the camera cannot see (occlusion shadows) stay empty: height 0,
+colour black, body -1. Cells left empty only by sampling aliasing (at least 6 of 8 neighbours
+seen) take the highest neighbour.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fagl_bench.config import CameraConfig, WorkspaceConfig
+from fagl_bench.sim.bullet import p
+
+
+@dataclass(frozen=True)
+class Capture:
+    """One camera frame: rgb (H, W, 3) uint8, depth (H, W) float32 metres along the optical axis,
+    body (H, W) int32 id of the body seen at each pixel (-1: nothing)."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    body: np.ndarray
+
+
+@dataclass(frozen=True)
+class Heightmaps:
+    """Vertical projections over the workspace grid: color (P, P, 3) uint8, depth (P, P) float32
+    metres above the tray floor, body (P, P) int32 (simulator truth, for tests and metrics only)."""
+
+    color: np.ndarray
+    depth: np.ndarray
+    body: np.ndarray
+
+
+class Camera:
+    def __init__(self, config: CameraConfig):
+        self.config = config
+        cfg = config
+        self._rotation = cfg.rotation_world_camera()
+        self._view = p.computeViewMatrix(cfg.eye, cfg.target, [0, 0, 1])
+        self._projection = p.computeProjectionMatrixFOV(cfg.fov_y_deg, cfg.width / cfg.height, cfg.near_m, cfg.far_m)
+        u, v = np.meshgrid(np.arange(cfg.width) + 0.5, np.arange(cfg.height) + 0.5)
+        self._rays = np.stack([(u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+
+    def capture(self, client) -> Capture:
+        cfg = self.config
+        _, _, rgba, depth_buffer, seg = client.getCameraImage(
+            cfg.width,
+            cfg.height,
+            self._view,
+            self._projection,
+            shadow=0,
+            lightDirection=cfg.light_direction,
+            lightAmbientCoeff=cfg.ambient,
+            lightDiffuseCoeff=cfg.diffuse,
+            lightSpecularCoeff=cfg.specular,
+            renderer=p.ER_TINY_RENDERER,
+        )
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
+        buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(cfg.height, cfg.width)
+        near, far = cfg.near_m, cfg.far_m
+        depth = far * near / (far - (far - near) * buffer)
+        depth[buffer >= 1.0] = np.inf  # nothing rendered there
+        body = np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
+        return Capture(np.ascontiguousarray(rgba[..., :3]), depth.astype(np.float32), body)
+
+    def points_world(self, depth: np.ndarray) -> np.ndarray:
+        """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
+        points_camera = self._rays * depth.reshape(-1, 1)
+        return points_camera @ self._rotation.T + np.asarray(self.config.eye)
+
+    def pixel_of(self, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Project world points to image (u, v) pixel coordinates (columns, rows)."""
+        cam = (np.atleast_2d(points_world) - np.asarray(self.config.eye)) @ self._rotation
+        u = self.config.fx * cam[:, 0] / cam[:, 2] + self.config.cx
+        v = self.config.fy * cam[:, 1] / cam[:, 2] + self.config.cy
+        return u, v
+
+
+def project_heightmaps(capture: Capture, camera: Camera, workspace: WorkspaceConfig) -> Heightmaps:
+    n = workspace.pixels
+    points = camera.points_world(capture.depth)
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    row, col = workspace.pixel_of(x, y)
+    keep = np.isfinite(z) & (row >= 0) & (row < n) & (col >= 0) & (col < n) & (z <= workspace.max_height_m)
+    idx = np.flatnonzero(keep)
+    cell = row[idx] * n + col[idx]
+    order = np.lexsort((z[idx], cell))  # by cell, then by height: the last of each cell is the highest
+    cell_sorted = cell[order]
+    last = np.ones(len(order), dtype=bool)
+    last[:-1] = cell_sorted[1:] != cell_sorted[:-1]
+    winners = idx[order[last]]
+    cells = cell_sorted[last]
+
+    height = np.zeros(n * n, dtype=np.float32)
+    color = np.zeros((n * n, 3), dtype=np.uint8)
+    body = np.full(n * n, -1, dtype=np.int32)
+    seen = np.zeros(n * n, dtype=bool)
+    height[cells] = np.maximum(z[winners], 0.0)
+    color[cells] = capture.rgb.reshape(-1, 3)[winners]
+    body[cells] = capture.body.reshape(-1)[winners]
+    seen[cells] = True
+    maps = [height.reshape(n, n), color.reshape(n, n, 3), body.reshape(n, n)]
+    _fill_aliasing_holes(maps, seen.reshape(n, n))
+    return Heightmaps(color=maps[1], depth=maps[0], body=maps[2])
+
+
+def _fill_aliasing_holes(maps: list[np.ndarray], seen: np.ndarray) -> None:
+    """Fill unseen cells with at least 6 seen neighbours from their median-height neighbour, in place.
+
+    The median (not the highest) keeps a part's edge from growing into a hole beside it.
+    """
+    n = seen.shape[0]
+    pad_h = np.pad(np.where(seen, maps[0], np.nan), 1, constant_values=np.nan)
+    shifts = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+    neighbour_h = np.stack([pad_h[1 + dr : 1 + dr + n, 1 + dc : 1 + dc + n] for dr, dc in shifts])
+    holes = (~seen) & ((~np.isnan(neighbour_h)).sum(axis=0) >= 6)
+    if not holes.any():
+        return
+    rows, cols = np.nonzero(holes)
+    around = neighbour_h[:, rows, cols]  # (8, holes)
+    median = np.nanmedian(around, axis=0)
+    best = np.nanargmin(np.abs(around - median), axis=0)
+    offsets = np.array(shifts)[best]
+    src_r, src_c = rows + offsets[:, 0], cols + offsets[:, 1]
+    for m in maps:
+        m[rows, cols] = m[src_r, src_c]
+
+
+def observe(world, camera: Camera) -> Heightmaps:
+    """Render the world from the fixed camera and project the heightmaps."""
+    return project_heightmaps(camera.capture(world.client), camera, world.config.workspace)
+
+
+def depth_colormap(depth: np.ndarray, max_height_m: float = 0.1) -> np.ndarray:
+    """A depth heightmap as a BGR image (OpenCV's turbo colormap, 0 to `max_height_m`)."""
+    import cv2
+
+    scaled = np.clip(depth / max_height_m, 0.0, 1.0)
+    return cv2.applyColorMap((scaled * 255).astype(np.uint8), cv2.COLORMAP_TURBO)
