@@ -1,0 +1,1 @@
+"""Protocols over the world: scene snapshots, (later) evaluation, training, tables."""
