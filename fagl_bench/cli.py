@@ -106,7 +106,7 @@ def scenes(
     seed: Annotated[int, typer.Option(help="Scene seed; the committed evaluation scenes use seeds from 1000000.")] = 0,
     out: Annotated[Path, typer.Option(help="Folder for color.png, depth.png and scene.json.")] = Path("results/scenes"),
     fit_gripper: FitOption = False,
-    preview: Annotated[bool, typer.Option(help="Draw the color heightmap in the terminal.")] = True,
+    preview: Annotated[bool, typer.Option(help="Draw the color heightmap in a color terminal.")] = True,
 ) -> None:
     """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
     from fagl_bench.bench.snapshot import snapshot_scene
@@ -122,7 +122,7 @@ def scenes(
         x, y, z = (v * 1000 for v in part.position)
         table.add_row(str(i), part.kind, f"{x:.0f}", f"{y:.0f}", f"{z:.0f}", str(pixels))
     console.print(table)
-    if preview:
+    if preview and console.is_terminal and console.color_system is not None:
         console.print(heightmap_preview(report.heightmaps.color))
     source = "committed evaluation scene" if report.fixed else "generated"
     console.print(
