@@ -46,7 +46,9 @@ class Camera:
         self._view = p.computeViewMatrix(cfg.eye, cfg.target, [0, 0, 1])
         self._projection = p.computeProjectionMatrixFOV(cfg.fov_y_deg, cfg.width / cfg.height, cfg.near_m, cfg.far_m)
         u, v = np.meshgrid(np.arange(cfg.width) + 0.5, np.arange(cfg.height) + 0.5)
-        self._rays = np.stack([(u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+        rays = np.stack([(u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+        self._rays_world = (rays @ self._rotation.T).astype(np.float32)  # scaled by depth along the axis
+        self._eye = np.asarray(cfg.eye, dtype=np.float32)
 
     def capture(self, client) -> Capture:
         cfg = self.config
@@ -72,8 +74,7 @@ class Camera:
 
     def points_world(self, depth: np.ndarray) -> np.ndarray:
         """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
-        points_camera = self._rays * depth.reshape(-1, 1)
-        return points_camera @ self._rotation.T + np.asarray(self.config.eye)
+        return self._rays_world * depth.reshape(-1, 1) + self._eye
 
     def pixel_of(self, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project world points to image (u, v) pixel coordinates (columns, rows)."""
@@ -90,13 +91,16 @@ def project_heightmaps(capture: Capture, camera: Camera, workspace: WorkspaceCon
     row, col = workspace.pixel_of(x, y)
     keep = np.isfinite(z) & (row >= 0) & (row < n) & (col >= 0) & (col < n) & (z <= workspace.max_height_m)
     idx = np.flatnonzero(keep)
-    cell = row[idx] * n + col[idx]
-    order = np.lexsort((z[idx], cell))  # by cell, then by height: the last of each cell is the highest
-    cell_sorted = cell[order]
-    last = np.ones(len(order), dtype=bool)
-    last[:-1] = cell_sorted[1:] != cell_sorted[:-1]
-    winners = idx[order[last]]
-    cells = cell_sorted[last]
+    cell = (row[idx] * n + col[idx]).astype(np.uint16 if n * n <= 65536 else np.int64)
+    order = np.argsort(cell, kind="stable")  # a radix sort for 16-bit keys: linear time
+    cell_sorted, z_sorted = cell[order], z[idx][order]
+    starts = np.flatnonzero(np.r_[True, cell_sorted[1:] != cell_sorted[:-1]])
+    group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(order)]))
+    top = z_sorted == np.maximum.reduceat(z_sorted, starts)[group]
+    at_top = np.flatnonzero(top)
+    first = np.r_[True, group[at_top][1:] != group[at_top][:-1]]  # one highest point per cell
+    winners = idx[order[at_top[first]]]
+    cells = cell_sorted[at_top[first]].astype(np.int64)
 
     height = np.zeros(n * n, dtype=np.float32)
     color = np.zeros((n * n, 3), dtype=np.uint8)
