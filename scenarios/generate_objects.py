@@ -344,14 +344,14 @@ CONVEX = {"cube", "cuboid", "cylinder", "triangular_prism", "hexagonal_prism"}
 COACD_OPTIONS = {
     "wing_nut": {"preprocess_mode": "off"},  # CoACD's remeshing asserts on the thin wings
     "socket_head_screw": {"threshold": 0.03},
-    "bushing": {"threshold": 0.03, "max_convex_hull": 24},
+    "bushing": {"threshold": 0.03, "max_convex_hull": 16},
 }
 
 
 # --- explicit convex pieces for thin-walled fittings --------------------------------------------
 
 
-def tube_wedges(ro: float, ri: float, z0: float, z1: float, seg: int = 12) -> list[np.ndarray]:
+def tube_wedges(ro: float, ri: float, z0: float, z1: float, seg: int = 8) -> list[np.ndarray]:
     """Corner points of `seg` annular wedges of a tube along Z (each wedge is convex)."""
     wedges = []
     for k in range(seg):
@@ -425,7 +425,7 @@ def rest_transform(mesh: TriMesh) -> Callable[[np.ndarray], np.ndarray]:
 def decompose(kind: str, mesh: TriMesh) -> list[TriMesh]:
     if kind in CONVEX:
         return [convex_hull(mesh.vertices)]
-    options = {"threshold": 0.04, "max_convex_hull": 20, "preprocess_mode": "auto"} | COACD_OPTIONS.get(kind, {})
+    options = {"threshold": 0.04, "max_convex_hull": 12, "preprocess_mode": "auto"} | COACD_OPTIONS.get(kind, {})
     parts = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces), max_ch_vertex=48, resolution=2000, seed=7, **options)
     return [TriMesh(np.asarray(v, np.float64), np.asarray(f, np.int64)) for v, f in parts]
 

@@ -6,6 +6,7 @@ every loop is capped in simulation steps.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,8 @@ class World:
         self.config = config
         self.client = connect()
         self.parts: dict[int, ObjectKind] = {}
+        self.steps = 0  # simulation steps taken, and the wall time they took (for throughput)
+        self.physics_s = 0.0
         self.reset()
 
     # --- building ---------------------------------------------------------------------------
@@ -41,6 +44,8 @@ class World:
             numSolverIterations=phys.solver_iterations,
             numSubSteps=0,
             deterministicOverlappingPairs=phys.deterministic_overlapping_pairs,
+            enableConeFriction=phys.cone_friction,
+            solverResidualThreshold=phys.solver_residual_threshold,
         )
         c.setGravity(0, 0, phys.gravity)
         self.parts = {}
@@ -104,7 +109,14 @@ class World:
             if kind.inertia_diag is not None:
                 c.changeDynamics(body, -1, localInertiaDiagonal=kind.inertia_diag)
         lateral, spinning, rolling = kind.friction
-        c.changeDynamics(body, -1, lateralFriction=lateral, spinningFriction=spinning, rollingFriction=rolling)
+        c.changeDynamics(
+            body,
+            -1,
+            lateralFriction=lateral,
+            spinningFriction=spinning,
+            rollingFriction=rolling,
+            activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+        )
         rgba = color if color is not None else kind.color
         if rgba is not None:
             c.changeVisualShape(body, -1, rgbaColor=rgba)
@@ -124,6 +136,16 @@ class World:
         self.client.removeBody(body)
         del self.parts[body]
 
+    def parts_in_workspace(self) -> list[int]:
+        """Parts whose centre lies over the workspace (not fallen out of the tray)."""
+        x_min, x_max, y_min, y_max = self.config.workspace.bounds
+        inside = []
+        for body in self.parts:
+            x, y, z = self.pose(body).position
+            if x_min <= x <= x_max and y_min <= y <= y_max and z > -0.01:
+                inside.append(body)
+        return inside
+
     def remove_body(self, body: int) -> None:
         """Remove a body that is not a part (a temporary fixture)."""
         self.client.removeBody(body)
@@ -131,11 +153,19 @@ class World:
     # --- stepping ---------------------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
+        start = time.perf_counter()
         for _ in range(n):
             self.client.stepSimulation()
+        self.steps += n
+        self.physics_s += time.perf_counter() - start
 
     def settle(self, max_steps: int | None = None, check_every: int = 12) -> int:
-        """Step until every part is at rest (or the step cap); returns the steps taken."""
+        """Step until every part is at rest (or the step cap), then let the resting parts sleep.
+
+        Sleeping parts cost almost nothing per step until something touches them (Bullet wakes
+        them on contact); without it a resting pile of 12 parts costs about 4 ms per step.
+        Returns the steps taken.
+        """
         phys = self.config.physics
         cap = phys.settle_max_steps if max_steps is None else max_steps
         steps = 0
@@ -143,8 +173,13 @@ class World:
             self.step(check_every)
             steps += check_every
             if self.at_rest():
+                self.sleep_parts()
                 break
         return steps
+
+    def sleep_parts(self) -> None:
+        for body in self.parts:
+            self.client.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP)
 
     def at_rest(self) -> bool:
         phys = self.config.physics
