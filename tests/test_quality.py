@@ -1,0 +1,111 @@
+import numpy as np
+import pytest
+
+from fagl_bench.quality import adg, adg_hat, binarize, deg, deg_from_binary, feedback, tolerance
+
+C = tolerance(3, 1.0)
+
+
+def test_tolerance_set_and_its_scaling():
+    assert pytest.approx((0.0, 0.25, 0.5, 0.75)) == C
+    assert tolerance(3, 0.5) == pytest.approx((0.0, 0.125, 0.25, 0.375))
+    assert tolerance(3, 2.0) == pytest.approx((0.0, 0.5, 1.0, 1.5))
+    assert tolerance(3, 1.0, "figure") == pytest.approx((0.2, 0.4, 0.6, 0.8))
+    for bad in (0.0, -1.0):
+        with pytest.raises(ValueError):
+            tolerance(3, bad)
+    with pytest.raises(ValueError):
+        tolerance(3, 1.0, "stairs")
+
+
+@pytest.mark.parametrize(
+    "p,expected",
+    [
+        (0.0, 1.0),  # 0 <= P <= c_0
+        (1e-9, 0.75),  # c_0 < P <= c_1
+        (0.25, 0.75),
+        (0.25 + 1e-9, 0.5),  # c_1 < P <= c_2
+        (0.5, 0.5),
+        (0.5 + 1e-9, 0.25),  # c_2 < P <= c_3
+        (0.75, 0.25),
+        (0.75 + 1e-9, 0.0),  # beyond c_n: 0 (the paper leaves it open)
+        (1.0, 0.0),
+    ],
+)
+def test_discrete_adg_at_every_interval_boundary(p, expected):
+    assert adg_hat(p, C) == pytest.approx(expected)
+
+
+def test_figure_staircase_starts_above_zero():
+    c = tolerance(3, 1.0, "figure")
+    assert adg_hat(0.2, c) == 1.0 and adg_hat(0.2001, c) == pytest.approx(0.6)
+    assert adg_hat(0.8, c) == pytest.approx(0.2) and adg_hat(0.81, c) == 0.0
+
+
+@pytest.mark.parametrize(
+    "g,p,expected",
+    [
+        (False, 0.0, 0.0),  # a failed grasp gets nothing, however clean
+        (False, 0.9, 0.0),
+        (True, 0.75, 0.5),  # A = 1 - c_n exactly: the secondary reward e
+        (True, 0.9, 0.5),  # A below 1 - c_n: e
+        (True, 0.0, 2.0),  # r + A_hat with A_hat = 1
+        (True, 0.1, 1.75),
+        (True, 0.6, 1.25),
+    ],
+)
+def test_feedback_covers_each_branch_of_eq9(g, p, expected):
+    a = adg(p)
+    assert feedback(g, a, adg_hat(p, C), C) == pytest.approx(expected)
+
+
+def test_feedback_with_a_tightened_tolerance():
+    c = tolerance(3, 0.5)  # c_n = 0.375
+    assert feedback(True, adg(0.4), adg_hat(0.4, c), c) == 0.5
+    assert feedback(True, adg(0.3), adg_hat(0.3, c), c) == pytest.approx(1.0 + 0.625)
+
+
+def test_deg_of_a_synthetic_pair_with_a_known_flipped_count():
+    before = np.zeros((224, 224), bool)
+    before[50:60, 50:60] = True
+    after = np.zeros_like(before)
+    after[50:60, 53:63] = True  # shifted 3 px: 30 cells vacated, 30 newly covered
+    p = deg_from_binary(before, after)
+    assert p.changed == 60
+    assert p.hw == pytest.approx(60 / (224 * 224))
+    assert p.union == pytest.approx(60 / 130)
+    assert deg_from_binary(before, before).union == 0.0 and deg_from_binary(before, before).hw == 0.0
+
+
+def color_image(mask: np.ndarray, part=(160, 160, 165), tray=(33, 33, 38)) -> np.ndarray:
+    image = np.empty((*mask.shape, 3), np.uint8)
+    image[:] = tray
+    image[mask] = part
+    return image
+
+
+def test_otsu_matches_a_hand_threshold():
+    rng = np.random.default_rng(0)
+    mask = np.zeros((224, 224), bool)
+    mask[30:90, 40:120] = True
+    mask[150:200, 100:140] = True
+    gray = np.where(mask, 180, 40) + rng.integers(-15, 16, size=mask.shape)
+    image = np.repeat(gray[..., None], 3, axis=2).astype(np.uint8)
+    by_hand = gray > 110  # anywhere between the two modes
+    assert (binarize(image) == by_hand).all()
+
+
+def test_empty_tray_with_shadows_has_no_foreground():
+    mask = np.zeros((224, 224), bool)
+    image = color_image(mask)
+    image[:20] = 0  # the camera's unseen band is black
+    assert not binarize(image).any()
+
+
+def test_deg_of_color_heightmaps():
+    mask = np.zeros((224, 224), bool)
+    mask[100:120, 100:130] = True
+    moved = np.roll(mask, 5, axis=1)
+    assert deg(color_image(mask), color_image(mask)).union == 0.0
+    p = deg(color_image(mask), color_image(moved))
+    assert p.changed == 2 * 20 * 5 and p.union == pytest.approx(200 / (20 * 35))
