@@ -1,0 +1,230 @@
+"""The restorative manipulation of Section IV-D (DESIGN.md 3.3), executed for every grasp.
+
+(1) move to T^l, `l` above T, rotated to phi; (2) descend to T; close; check success by the
+finger distance; (3) lift back to T^l along the same line, g = 1 if the part is still held;
+(4) put it back along the inverse trajectory, open, retreat to T^l and out of the camera's view,
+let the scene settle and capture O^+; (5) grasp it again and (6) carry it out of the workspace.
+On failure the gripper retreats home. DEG compares the color heightmaps of O^- and O^+.
+
+Free-space moves far above the scene (home to above T and back) jump there directly; every move
+near the parts is simulated, capped in steps.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from fagl_bench.quality import FeedbackConfig, adg, adg_hat, deg, feedback
+from fagl_bench.sim.camera import Camera, Heightmaps, observe
+from fagl_bench.sim.gripper import Gripper, GripperConfig
+from fagl_bench.sim.world import World
+from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
+
+
+@dataclass(frozen=True)
+class RssConfig:
+    clearance_m: float = 0.03  # free-space jumps end this far above the highest point seen
+    lift_check_m: float = 0.02  # a part counts as lifted if it rose this much
+    move_steps: int = 400  # cap per straight-line move
+    settle_steps: int = 480  # cap on letting the scene come to rest before O^+
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the restorative manipulation did, before it is turned into an Attempt."""
+
+    attempt: Attempt
+    after: Heightmaps  # O^+
+    next: Heightmaps  # the scene as the next grasp will see it (after the carry-out)
+
+
+class RestorativeExecutor:
+    """Runs grasps in a world with the restorative sampling strategy and scores them."""
+
+    def __init__(
+        self,
+        world: World,
+        camera: Camera,
+        gripper: GripperConfig | None = None,
+        feedback_config: FeedbackConfig | None = None,
+        deg_norm: str = "union",
+        config: RssConfig | None = None,
+    ):
+        self.world = world
+        self.camera = camera
+        self.gripper_config = gripper or GripperConfig()
+        self.feedback_config = feedback_config or FeedbackConfig()
+        self.deg_norm = deg_norm
+        self.config = config or RssConfig()
+        self.gripper: Gripper | None = None
+        self.render_s = 0.0
+
+    # --- scenes and observations ---------------------------------------------------------
+
+    def attach(self) -> None:
+        """Add the gripper to a freshly built scene (World.reset removes it with everything)."""
+        self.gripper = Gripper(self.world, self.gripper_config)
+
+    def observe(self) -> Heightmaps:
+        start = time.perf_counter()
+        maps = observe(self.world, self.camera)
+        self.render_s += time.perf_counter() - start
+        return maps
+
+    @staticmethod
+    def observation(maps: Heightmaps) -> Observation:
+        return Observation(color=maps.color, depth=maps.depth)
+
+    def grasp_at(self, maps_or_obs, row: int, col: int, angle_index: int, n_angles: int = 18) -> Grasp:
+        """The grasp at a heightmap pixel and angle channel: fingertips `grasp_depth` below the
+        surface seen at that pixel (never lower than `min_tip_height`), jaws fully open."""
+        return grasp_at_pixel(
+            maps_or_obs.depth, row, col, angle_index, n_angles, self.world.config.workspace, self.gripper_config
+        )
+
+    # --- one attempt -----------------------------------------------------------------------
+
+    def execute(self, grasp: Grasp, before: Heightmaps) -> Outcome:
+        if self.gripper is None:
+            self.attach()
+        world, gripper, cfg = self.world, self.gripper, self.config
+        steps0, physics0, render0, start = world.steps, world.physics_s, self.render_s, time.perf_counter()
+        poses_before = {b: world.pose(b) for b in world.parts}
+
+        t = np.array([grasp.x, grasp.y, grasp.z])
+        t_l = t + np.array([0.0, 0.0, self.gripper_config.lift_height_m])
+        above = np.array([grasp.x, grasp.y, max(t_l[2], float(before.depth.max()) + cfg.clearance_m)])
+        gripper.open(instant=True)
+        gripper.teleport(above, grasp.phi)
+        outcome, target = self._pick(t, t_l, above, poses_before)
+        if outcome in ("success", "multi_pick"):  # something is held at T^l: put it back gently
+            put_back = self._put_back(t, t_l, target)
+            outcome = put_back if outcome == "success" else outcome
+        else:
+            gripper.open()
+            gripper.move_line(t_l if gripper.tcp[2] < t_l[2] else gripper.tcp, cfg.move_steps)
+        g = outcome == "success"
+        self._go_home()
+        world.settle(cfg.settle_steps)
+        after = self.observe()
+        moved = disturbance(world, poses_before, exclude=target if g else None)
+        grasped_kind = world.parts[target].name if g else None
+        carried = False
+        if g:
+            carried = self._carry_out(t, t_l, grasp.phi, target)
+            world.settle(cfg.settle_steps)
+            next_maps = self.observe()
+        else:
+            next_maps = after
+
+        p = deg(before.color, after.color)
+        fb = self.feedback_config
+        value = p.value(self.deg_norm)
+        a, a_hat = adg(value), adg_hat(value, fb.c)
+        attempt = Attempt(
+            grasp=grasp,
+            g=g,
+            outcome=outcome,
+            deg_hw=p.hw,
+            deg_union=p.union,
+            deg_norm=self.deg_norm,
+            adg=a,
+            adg_hat=a_hat,
+            feedback=feedback(g, a, a_hat, fb.c, fb.r, fb.e),
+            disturbance=moved,
+            grasped_kind=grasped_kind,
+            carried_out=carried,
+            sim_steps=world.steps - steps0,
+            physics_s=world.physics_s - physics0,
+            render_s=self.render_s - render0,
+            total_s=time.perf_counter() - start,
+        )
+        return Outcome(attempt, after, next_maps)
+
+    def _pick(self, t, t_l, above, poses_before) -> tuple[str, int | None]:
+        """Steps (1)-(3): approach, descend, close, lift. Returns the outcome and the held part."""
+        gripper, cfg = self.gripper, self.config
+        if above[2] > t_l[2] + 1e-6 and gripper.move_line(t_l, cfg.move_steps, guard=True) == "blocked":
+            return "collision", None
+        if gripper.move_line(t, cfg.move_steps, guard=True) == "blocked":
+            return "collision", None
+        if gripper.close() < 0.001:
+            return "no_contact", None
+        gripper.move_line(t_l, cfg.move_steps)
+        lifted = [
+            b
+            for b in self.world.parts
+            if self.world.pose(b).position[2] - poses_before[b].position[2] > cfg.lift_check_m
+        ]
+        held = gripper.held_bodies()
+        if len(lifted) > 1:
+            return "multi_pick", lifted[0]
+        if not lifted or not held or gripper.opening() < 0.001:
+            return "slip_on_lift", None
+        return "success", lifted[0]
+
+    def _put_back(self, t, t_l, target) -> str:
+        """Step (4): back down the same line, open, retreat to T^l."""
+        gripper, cfg = self.gripper, self.config
+        gripper.move_line(t, cfg.move_steps)
+        still_held = target in gripper.held_bodies()
+        gripper.open()
+        gripper.move_line(t_l, cfg.move_steps)
+        return "success" if still_held else "lost_on_place"
+
+    def _go_home(self) -> None:
+        gripper = self.gripper
+        gripper.open(instant=True)
+        gripper.teleport(np.array(self.gripper_config.home), 0.0)
+
+    def _carry_out(self, t, t_l, phi, target) -> bool:
+        """Steps (5)-(6): grasp the part again and take it out of the workspace.
+
+        Returns whether the re-grasp held it. A part that the re-grasp misses is removed all the
+        same (the paper's robot would simply try again), so the scene always loses that part.
+        """
+        gripper, cfg = self.gripper, self.config
+        gripper.teleport(t_l, phi)  # the gripper left T^l free moments ago
+        ok = False
+        reached = gripper.move_line(t, cfg.move_steps, guard=True) != "blocked"
+        if reached and gripper.close() >= 0.001:
+            gripper.move_line(t_l, cfg.move_steps)
+            ok = target in gripper.held_bodies()
+        self.world.remove_part(target)
+        self._go_home()
+        return ok
+
+
+def disturbance(world: World, poses_before: dict, exclude: int | None = None) -> Disturbance:
+    """How far every part except `exclude` moved since `poses_before` (mm and degrees)."""
+    moved, rotated = [], []
+    for body, before in poses_before.items():
+        if body == exclude or body not in world.parts:
+            continue
+        now = world.pose(body)
+        moved.append(float(np.linalg.norm(np.subtract(now.position, before.position)) * 1000))
+        rotated.append(quaternion_angle_deg(before.orientation, now.orientation))
+    return Disturbance(tuple(moved), tuple(rotated))
+
+
+def quaternion_angle_deg(q1, q2) -> float:
+    """The angle of the rotation between two orientations, degrees."""
+    dot = abs(float(np.dot(q1, q2)))
+    return float(np.degrees(2 * np.arccos(min(1.0, dot))))
+
+
+def grasp_at_pixel(depth, row, col, angle_index, n_angles, workspace, gripper: GripperConfig) -> Grasp:
+    """The grasp at a heightmap cell: fingertips `grasp_depth` below the surface seen there, but
+    never lower than `min_tip_height` above the floor, nor so low that the palm would meet the
+    highest point within the open jaws' reach (the fingers are only `finger_length` long)."""
+    x, y = workspace.position_of(row, col)
+    surface = float(depth[row, col])
+    reach = int(np.ceil((gripper.max_opening_m / 2 + gripper.finger_thickness_m) / workspace.resolution_m))
+    window = depth[max(row - reach, 0) : row + reach + 1, max(col - reach, 0) : col + reach + 1]
+    palm_floor = float(window.max()) - gripper.finger_length_m + 0.005
+    z = max(surface - gripper.grasp_depth_m, gripper.min_tip_height_m, palm_floor)
+    phi = 2 * np.pi * angle_index / n_angles
+    return Grasp(float(x), float(y), z, float(phi), gripper.max_opening_m, (int(row), int(col), int(angle_index)))
