@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich import box
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
@@ -44,6 +45,9 @@ def heightmap_preview(color, width: int = 56) -> Text:
             text.append("\u2580", style=f"rgb({top[0]},{top[1]},{top[2]}) on rgb({bottom[0]},{bottom[1]},{bottom[2]})")
         text.append("\n")
     return text
+
+
+ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
 
 
 def _fail(exc: FaglError) -> typer.Exit:
@@ -131,3 +135,148 @@ def scenes(
     )
     for path in report.files:
         console.print(f"  wrote {path}")
+
+
+@app.command()
+def methods() -> None:
+    """List the registered methods: what they see and what their samples are labelled with."""
+    from fagl_bench.methods import REGISTRY
+
+    table = Table(title="methods")
+    for col in ("method", "inputs", "feedback", "learned", "description"):
+        table.add_column(col, no_wrap=col != "description")
+    for spec in REGISTRY.values():
+        table.add_row(spec.name, spec.inputs, spec.feedback, "yes" if spec.learned else "no", spec.description)
+    console.print(table)
+
+
+@app.command()
+def run(
+    method: Annotated[str, typer.Option(help="Method name (see `fagl-bench methods`).")] = "random",
+    scenario: Annotated[str, typer.Option(help="single, scattered or cluttered.")] = "single",
+    objects: ObjectsOption = "seen",
+    attempts: Annotated[int, typer.Option(help="Attempts M to count (the paper: 30).")] = 30,
+    seed: Annotated[int, typer.Option(help="Evaluation seed set (0: the committed scenes) and method seed.")] = 0,
+    results: ResultsOption = Path("results"),
+    deg_norm: Annotated[str, typer.Option(help="DEG normalization driving ADG: union or hw.")] = "union",
+    force: Annotated[bool, typer.Option(help="Run again even if this run is already stored.")] = False,
+    fit_gripper: FitOption = False,
+) -> None:
+    """Evaluate a method with the restorative protocol and store one row per attempt."""
+    from fagl_bench.bench.evaluate import EvalConfig
+
+    config = EvalConfig(method, scenario, objects, attempts, seed, deg_norm, fit_gripper=fit_gripper)
+    _run_with_progress(config, results, force)
+
+
+@app.command()
+def demo(
+    results: ResultsOption = Path("results"),
+    attempts: Annotated[int, typer.Option(help="Attempts per method and scenario.")] = 30,
+) -> None:
+    """The embedded default profile: the reference methods on every scenario, then Table I."""
+    from fagl_bench.bench.evaluate import EvalConfig
+    from fagl_bench.sim.scenes import SCENARIOS
+
+    for method in ("random", "oracle"):
+        for scenario in SCENARIOS:
+            _run_with_progress(EvalConfig(method, scenario, "seen", attempts), results, force=False)
+    table(results=results, objects="seen", fmt="rich", alpha=0.5)
+
+
+def _run_with_progress(config, results: Path, force: bool) -> None:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from fagl_bench.bench.run import run_benchmark
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.sim.objects import load_object_set
+
+    try:  # refuse bad input before anything is drawn or written
+        config.validate()
+        load_object_set(config.objects, fit_gripper=config.fit_gripper)
+        ResultStore.open(results)
+    except FaglError as exc:
+        raise _fail(exc) from None
+    successes = []
+    label = f"{config.method} / {config.scenario} / {Path(config.objects).name}"
+    with Progress(
+        TextColumn(label),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("GSR {task.fields[gsr]}"),
+        TimeElapsedColumn(),
+        console=console,
+    ) as progress:
+        task = progress.add_task("run", total=config.attempts, gsr="-")
+
+        def advance(row: dict) -> None:
+            successes.append(row["g"])
+            progress.update(task, advance=1, gsr=f"{sum(successes) / len(successes):.2f}")
+
+        try:
+            result = run_benchmark(config, results, force=force, on_attempt=advance)
+        except FaglError as exc:
+            progress.stop()
+            raise _fail(exc) from None
+        if result.skipped:
+            progress.update(task, completed=len(result.rows), gsr=f"{result.rows['g'].mean():.2f}")
+    rows = result.rows
+    stored = (
+        "already stored (--force runs it again)"
+        if result.skipped
+        else f"{len(rows) / max(result.wall_s, 1e-9):.2f} attempts/s"
+    )
+    console.print(
+        f"{result.run_id}: {len(rows)} attempts, GSR {rows['g'].mean():.2f}, "
+        f"AADG {(rows['adg'] * rows['g']).mean():.2f} ({config.deg_norm} DEG); {stored}",
+        highlight=False,
+    )
+
+
+@app.command()
+def table(
+    results: ResultsOption = Path("results"),
+    objects: Annotated[
+        str, typer.Option(help="Object set of the table: seen (Table I) or unseen (Table II).")
+    ] = "seen",
+    fmt: Annotated[str, typer.Option("--format", help="rich, markdown or csv.")] = "rich",
+    alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
+) -> None:
+    """Print GSR, AADG, F and AADG|g=1 per method and scenario from the stored rows."""
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.bench.tables import METRICS, format_cell, summarize, to_csv, to_markdown
+
+    if fmt not in ("rich", "markdown", "csv"):
+        raise _fail(FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv"))
+    try:
+        store = ResultStore.open(results, create=False)
+        summary = summarize(store.all_rows(), objects=Path(objects).name if "/" in objects else objects, alpha=alpha)
+    except (FaglError, ValueError) as exc:
+        raise _fail(exc if isinstance(exc, FaglError) else FaglError(str(exc))) from None
+    if not summary.cells:
+        raise _fail(FaglError(f"no stored runs for object set '{objects}' in {results}"))
+    if fmt == "markdown":
+        typer.echo(to_markdown(summary))
+        return
+    if fmt == "csv":
+        typer.echo(to_csv(summary), nl=False)
+        return
+    title = (
+        f"{'Table I' if objects == 'seen' else 'Table II' if objects == 'unseen' else objects}: "
+        f"{objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {alpha}"
+    )
+    out = Table(title=title, box=box.SIMPLE_HEAD)
+    out.add_column("method", no_wrap=True)
+    short = {"single": "single", "scattered": "scatter", "cluttered": "clutter"}
+    for s in summary.scenarios:
+        for m in METRICS[:4]:
+            out.add_column(f"{short.get(s, s)}\n{m.replace('AADG|g=1', 'A|g=1')}", justify="right", no_wrap=True)
+    for method in summary.methods:
+        cells = []
+        for s in summary.scenarios:
+            values = summary.cells.get((method, s))
+            cells += [format_cell(values, m) for m in METRICS[:4]]
+        out.add_row(method, *cells)
+    (console if console.is_terminal else Console(width=max(console.width, 132))).print(out)
+    ns = sorted({int(v["n"]) for v in summary.cells.values()})
+    console.print(f"attempts per cell: {', '.join(map(str, ns))}")

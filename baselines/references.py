@@ -1,0 +1,140 @@
+"""Reference methods that give every table a floor and a ceiling.
+
+`random` picks a pixel uniformly among those that show a part (depth above 3 mm) and one of the
+18 angles. `oracle` is privileged: it reads the simulator's true geometry and picks the grasp
+that the analytic antipodal test (`fagl_bench.sim.antipodal`) rates best, preferring grasps
+whose jaws touch nothing but their target and parts on top of the pile. Neither learns.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fagl_bench.methods import N_ANGLES, MethodContext
+from fagl_bench.quality import binarize, deg_from_binary
+from fagl_bench.sim.antipodal import check_grasp
+from fagl_bench.types import Attempt, Grasp, Observation
+
+OBJECT_HEIGHT_M = 0.003  # a heightmap cell higher than this shows a part
+
+
+class _Reference:
+    name = "reference"
+
+    def __init__(self, context: MethodContext):
+        self.context = context
+        self.rng = context.rng()
+
+    def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
+        """References keep no samples."""
+
+    def update(self) -> dict[str, float]:
+        return {}
+
+    def save(self, path: Path) -> None:
+        path.write_text(json.dumps({"method": self.name}))
+
+    def load(self, path: Path) -> None:
+        json.loads(path.read_text())
+
+
+class RandomMethod(_Reference):
+    name = "random"
+
+    def act(self, obs: Observation, explore: bool = False) -> Grasp:
+        rows, cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
+        if len(rows) == 0:  # nothing visible: anywhere in the workspace
+            n = obs.depth.shape[0]
+            row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
+        else:
+            k = int(self.rng.integers(len(rows)))
+            row, col = int(rows[k]), int(cols[k])
+        return self.context.grasp_at(obs, row, col, int(self.rng.integers(N_ANGLES)))
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    score: float
+    grasp: Grasp
+
+
+class OracleMethod(_Reference):
+    """Privileged analytic antipodal grasp choice (DESIGN.md 4, references)."""
+
+    name = "oracle"
+    unique_angles = N_ANGLES // 2  # parallel jaws are symmetric: 0..160 deg covers them all
+
+    def __init__(self, context: MethodContext):
+        super().__init__(context)
+        self._tried: set[tuple[int, int, int]] = set()
+        self._last_mask: np.ndarray | None = None
+
+    def act(self, obs: Observation, explore: bool = False) -> Grasp:
+        world = self.context.world
+        if world is None:
+            raise RuntimeError("the oracle needs the world (it reads the true geometry)")
+        ws, n = self.context.workspace, obs.depth.shape[0]
+        self._forget_if_changed(obs)
+        best: _Candidate | None = None
+        for body in world.parts_in_workspace():
+            if _buried(world, body):  # something rests on it: lifting it would lift that too
+                continue
+            pose = world.pose(body)
+            top = float(world.bounds(body)[1][2])
+            rot = np.asarray(world.client.getMatrixFromQuaternion(pose.orientation)).reshape(3, 3)
+            kind = world.parts[body]
+            long_axis = rot[:2, 0] / (np.linalg.norm(rot[:2, 0]) + 1e-9)
+            short_axis = np.array([-long_axis[1], long_axis[0]])
+            offsets = [np.zeros(2)] + [
+                sign * kind.extent_m[i] / 4 * ax for i, ax in ((0, long_axis), (1, short_axis)) for sign in (-1, 1)
+            ]
+            for k, offset in enumerate(offsets):
+                cx, cy = np.asarray(pose.position[:2]) + offset
+                row, col = ws.pixel_of(cx, cy)
+                if not (0 <= row < n and 0 <= col < n):
+                    continue
+                for a in range(self.unique_angles):
+                    if (int(row), int(col), a) in self._tried:
+                        continue
+                    grasp = self.context.grasp_at(obs, int(row), int(col), a)
+                    check = check_grasp(world, grasp, self.context.gripper)
+                    score = (
+                        4.0 * check.clean
+                        + 2.0 * check.antipodal
+                        + 3.0 * check.jaws_clear  # failing that, at least fingers that reach down
+                        + 10.0 * top  # the top of the pile first
+                        - 0.5 * check.normal_angle_deg / 90.0
+                        - 0.1 * k  # centred grasps first
+                    )
+                    if check.target != body:
+                        score -= 1.0
+                    if best is None or score > best.score:
+                        best = _Candidate(score, grasp)
+        if best is None:  # nothing (left) to try
+            return RandomMethod(self.context).act(obs)
+        self._tried.add(best.grasp.pixel)
+        return best.grasp
+
+    def _forget_if_changed(self, obs: Observation) -> None:
+        """Remember the grasps tried on an unchanged scene, so a failed one is not repeated.
+
+        (The oracle's only memory: its own last choices and what the scene looked like.)
+        """
+        mask = binarize(obs.color)
+        if self._last_mask is None or deg_from_binary(self._last_mask, mask).union > 0.10:
+            self._tried = set()
+            self._last_mask = mask
+
+
+def _buried(world, body: int) -> bool:
+    """True if another part rests on this one (a contact whose normal points up from it)."""
+    for contact in world.client.getContactPoints(bodyA=body):
+        other, normal_on_b = contact[2], contact[7]
+        # normal_on_b points from B (the other part) towards A (this part): downwards when B lies on A
+        if other in world.parts and normal_on_b[2] < -0.5:
+            return True
+    return False

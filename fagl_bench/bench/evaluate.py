@@ -1,0 +1,202 @@
+"""The evaluation protocol (DESIGN.md 3.7) and the one schema of its per-attempt rows.
+
+For a (method, scenario, object set, seed) the fixed evaluation scenes are cleared one after
+another: grasp until the workspace is empty or 10 grasps in a row fail, then load the next
+scene, until M attempts are counted. Every grasp goes through the restorative manipulation, so
+each row has its DEG, ADG, discrete ADG and feedback. The harness may read the simulator to know
+when a scene is cleared; the method only ever sees observations.
+"""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from fagl_bench import __version__
+from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.errors import FaglError
+from fagl_bench.methods import Method, MethodContext, make_method, method_spec
+from fagl_bench.quality import DEG_NORMS, FeedbackConfig
+from fagl_bench.sim.camera import Camera
+from fagl_bench.sim.objects import load_object_set
+from fagl_bench.sim.rss import RestorativeExecutor
+from fagl_bench.sim.scenes import eval_seeds, load_or_generate, load_scenario
+from fagl_bench.sim.world import World
+from fagl_bench.types import Attempt
+
+TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    method: str
+    scenario: str
+    objects: str = "seen"
+    attempts: int = 30
+    seed: int = 0
+    deg_norm: str = "union"
+    max_failures_in_a_row: int = 10
+    fit_gripper: bool = False
+
+    def validate(self) -> None:
+        method_spec(self.method)
+        load_scenario(self.scenario)
+        if self.attempts <= 0:
+            raise FaglError(f"--attempts must be a positive number, got {self.attempts}")
+        if self.seed < 0:
+            raise FaglError(f"--seed must not be negative, got {self.seed}")
+        if self.deg_norm not in DEG_NORMS:
+            raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
+
+    @property
+    def run_id(self) -> str:
+        objects = Path(self.objects).name if "/" in self.objects else self.objects
+        return f"{self.method}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
+
+
+def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: float) -> dict:
+    """The results schema: one flat row per attempt (lists only for per-part displacements)."""
+    g = attempt.grasp
+    row, col, angle = g.pixel if g.pixel is not None else (-1, -1, -1)
+    d = attempt.disturbance
+    return {
+        "run_id": config.run_id,
+        "method": config.method,
+        "scenario": config.scenario,
+        "objects": config.objects,
+        "seed": config.seed,
+        "attempt": index,
+        "scene_seed": attempt.scene_seed,
+        "scene_attempt": attempt.scene_attempt,
+        "x": g.x,
+        "y": g.y,
+        "z": g.z,
+        "phi": g.phi,
+        "omega": g.omega,
+        "row": row,
+        "col": col,
+        "angle": angle,
+        "g": attempt.g,
+        "outcome": attempt.outcome,
+        "deg_norm": attempt.deg_norm,
+        "deg_hw": attempt.deg_hw,
+        "deg_union": attempt.deg_union,
+        "adg": attempt.adg,
+        "adg_hat": attempt.adg_hat,
+        "feedback": attempt.feedback,
+        "disturbance_mean_mm": d.mean_mm,
+        "disturbance_max_mm": d.max_mm,
+        "n_moved": d.n_moved,
+        "others_moved_mm": list(d.moved_mm),
+        "others_rotated_deg": list(d.rotated_deg),
+        "grasped_kind": attempt.grasped_kind or "",
+        "carried_out": attempt.carried_out,
+        "sim_steps": attempt.sim_steps,
+        "decide_s": decide_s,
+        "physics_s": attempt.physics_s,
+        "render_s": attempt.render_s,
+        "total_s": attempt.total_s,
+    }
+
+
+def evaluate(
+    config: EvalConfig,
+    method: Method | None = None,
+    world: World | None = None,
+    on_attempt: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run the protocol and return the rows (also passed one by one to `on_attempt`)."""
+    config.validate()
+    scenario = load_scenario(config.scenario)
+    objects = load_object_set(config.objects, fit_gripper=config.fit_gripper)
+    own_world = world is None
+    world = world or World(DEFAULT_WORLD)
+    try:
+        camera = Camera(world.config.camera)
+        executor = RestorativeExecutor(world, camera, feedback_config=FeedbackConfig(), deg_norm=config.deg_norm)
+        if method is None:
+            method = make_method(config.method, MethodContext(seed=config.seed, world=world))
+        rows: list[dict] = []
+        empty_scenes = 0
+        for scene_seed in _scene_seeds(scenario, config.seed):
+            load_or_generate(world, camera, scenario, objects, scene_seed)
+            empty_scenes = 0 if world.parts_in_workspace() else empty_scenes + 1
+            if empty_scenes > 20:
+                raise FaglError(f"scenario '{scenario.name}' keeps producing empty scenes")
+            executor.attach()
+            maps = executor.observe()
+            failures, scene_attempt = 0, 0
+            while world.parts_in_workspace() and failures < config.max_failures_in_a_row:
+                obs = executor.observation(maps)
+                start = time.perf_counter()
+                grasp = method.act(obs, explore=False)
+                decide_s = time.perf_counter() - start
+                outcome = executor.execute(grasp, maps)
+                attempt = _with_ids(outcome.attempt, scene_seed, scene_attempt)
+                row = attempt_row(config, len(rows), attempt, decide_s)
+                rows.append(row)
+                if on_attempt:
+                    on_attempt(row)
+                if len(rows) >= config.attempts:
+                    return rows
+                failures = 0 if attempt.g else failures + 1
+                scene_attempt += 1
+                maps = outcome.next
+        return rows
+    finally:
+        if own_world:
+            world.close()
+
+
+def _with_ids(attempt: Attempt, scene_seed: int, scene_attempt: int) -> Attempt:
+    from dataclasses import replace
+
+    return replace(attempt, scene_seed=scene_seed, scene_attempt=scene_attempt)
+
+
+def _scene_seeds(scenario, seed_set: int):
+    """The committed evaluation scenes first, then further test seeds of the same set if needed."""
+    seeds = eval_seeds(scenario, seed_set)
+    yield from seeds
+    extra = seeds[-1] + 1
+    while True:  # bounded by the attempt count: every scene yields at least one attempt
+        yield extra
+        extra += 1
+
+
+def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool) -> dict:
+    from importlib.metadata import version
+
+    return {
+        "suite": "fagl-bench",
+        "version": __version__,
+        "config": asdict(config),
+        "run_id": config.run_id,
+        "attempts_done": rows,
+        "complete": complete,
+        "wall_s": round(wall_s, 3),
+        "physics": DEFAULT_WORLD.physics.as_dict(),
+        "feedback": asdict(FeedbackConfig()),
+        "versions": {
+            "python": sys.version.split()[0],
+            "pybullet": version("pybullet"),
+            "numpy": version("numpy"),
+            "platform": platform.platform(),
+        },
+        "git_commit": _git_commit(),
+    }
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None

@@ -1,0 +1,113 @@
+"""The Method protocol and the registry of methods by name.
+
+A method sees observations only (color and depth heightmaps) and proposes grasps; the harness
+executes them with the restorative manipulation and hands back the Attempt. A new method is one
+module and one line in `REGISTRY`. Only a method marked `privileged` (the oracle reference) is
+given the world, to read the simulator's true geometry.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from fagl_bench.config import DEFAULT_WORLD, WorkspaceConfig
+from fagl_bench.errors import FaglError
+from fagl_bench.sim.gripper import GripperConfig
+from fagl_bench.types import Attempt, Grasp, Observation
+
+N_ANGLES = 18  # rotation channels: one per 20 degrees over 360 (the paper's C = 18)
+
+
+class Method(Protocol):
+    name: str
+
+    def act(self, obs: Observation, explore: bool = False) -> Grasp:
+        """Choose a grasp for this observation (exploring while training)."""
+        ...
+
+    def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
+        """Store the executed attempt as a training sample under the method's labelling rule."""
+        ...
+
+    def update(self) -> dict[str, float]:
+        """One learning step; returns named losses or statistics."""
+        ...
+
+    def save(self, path: Path) -> None: ...
+
+    def load(self, path: Path) -> None: ...
+
+
+@dataclass
+class MethodContext:
+    """What a method is built with: the workspace grid, the gripper, a seed, and (oracle only) the world."""
+
+    seed: int = 0
+    workspace: WorkspaceConfig = field(default_factory=lambda: DEFAULT_WORLD.workspace)
+    gripper: GripperConfig = field(default_factory=GripperConfig)
+    world: object | None = None
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng([self.seed, 0xFA61])
+
+    def grasp_at(self, obs: Observation, row: int, col: int, angle_index: int) -> Grasp:
+        from fagl_bench.sim.rss import grasp_at_pixel
+
+        return grasp_at_pixel(obs.depth, row, col, angle_index, N_ANGLES, self.workspace, self.gripper)
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    name: str
+    target: str  # "module:Class"
+    description: str
+    inputs: str  # "RGB", "depth", "RGB-D", "simulator state"
+    feedback: str  # what its samples are labelled with
+    learned: bool
+    privileged: bool = False
+
+    def build(self, context: MethodContext) -> Method:
+        module, attr = self.target.split(":")
+        return getattr(importlib.import_module(module), attr)(context)
+
+
+REGISTRY: dict[str, MethodSpec] = {
+    spec.name: spec
+    for spec in (
+        MethodSpec(
+            "random",
+            "baselines.references:RandomMethod",
+            "uniform over object pixels and the 18 angles (the floor)",
+            "depth",
+            "none",
+            False,
+        ),
+        MethodSpec(
+            "oracle",
+            "baselines.references:OracleMethod",
+            "analytic antipodal choice on the true geometry (the ceiling)",
+            "simulator state",
+            "none",
+            False,
+            privileged=True,
+        ),
+    )
+}
+
+
+def method_spec(name: str) -> MethodSpec:
+    if name not in REGISTRY:
+        raise FaglError(f"unknown method '{name}': choose one of {', '.join(REGISTRY)}")
+    return REGISTRY[name]
+
+
+def make_method(name: str, context: MethodContext) -> Method:
+    spec = method_spec(name)
+    if not spec.privileged:
+        context = MethodContext(context.seed, context.workspace, context.gripper, world=None)
+    return spec.build(context)

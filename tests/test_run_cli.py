@@ -1,0 +1,86 @@
+import json
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from fagl_bench.cli import app
+
+from .test_cli import assert_one_line_error
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    results = tmp_path_factory.mktemp("results")
+    for method in ("random", "oracle"):
+        result = invoke("run", "--method", method, "--scenario", "single", "--attempts", 6, "--results", results)
+        assert result.exit_code == 0, result.output
+    return results
+
+
+def test_run_stores_rows_and_a_manifest(stored):
+    run = stored / "runs" / "oracle__single__seen__seed0__union"
+    rows = pd.read_parquet(run / "attempts.parquet")
+    assert len(rows) == 6 and set(rows["method"]) == {"oracle"}
+    assert {"g", "outcome", "deg_hw", "deg_union", "adg", "adg_hat", "feedback", "disturbance_max_mm"} <= set(rows)
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["complete"] and manifest["attempts_done"] == 6
+    assert manifest["physics"]["time_step_s"] == pytest.approx(1 / 240) and manifest["versions"]["pybullet"]
+
+
+def test_table_in_three_formats(stored):
+    rich = invoke("table", "--results", stored)
+    assert rich.exit_code == 0 and "oracle" in rich.output and "random" in rich.output and "GSR" in rich.output
+    markdown = invoke("table", "--results", stored, "--format", "markdown")
+    assert markdown.output.startswith("| method | single GSR | single AADG | single F | single AADG|g=1 |")
+    csv = invoke("table", "--results", stored, "--format", "csv")
+    frame = pd.read_csv(__import__("io").StringIO(csv.output))
+    rows = pd.concat(pd.read_parquet(p) for p in stored.glob("runs/*/attempts.parquet"))
+    oracle = rows[rows["method"] == "oracle"]
+    expected_gsr = oracle["g"].mean()
+    assert frame.set_index("method").loc["oracle", "GSR"] == pytest.approx(expected_gsr)
+    assert frame.set_index("method").loc["oracle", "AADG"] == pytest.approx((oracle["adg"] * oracle["g"]).mean())
+
+
+def test_a_stored_run_is_not_run_again(stored):
+    before = (stored / "runs" / "random__single__seen__seed0__union" / "attempts.parquet").read_bytes()
+    result = invoke("run", "--method", "random", "--scenario", "single", "--attempts", 6, "--results", stored)
+    assert result.exit_code == 0 and "already stored" in result.output
+    assert (stored / "runs" / "random__single__seen__seed0__union" / "attempts.parquet").read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (("--method", "magic"), "unknown method 'magic'"),
+        (("--attempts", "-3"), "--attempts must be a positive number"),
+        (("--scenario", "heap"), "unknown scenario 'heap'"),
+        (("--deg-norm", "area"), "unknown --deg-norm 'area'"),
+    ],
+)
+def test_bad_run_input(tmp_path, args, fragment):
+    assert_one_line_error(invoke("run", *args, "--results", tmp_path / "r"), fragment)
+    assert not (tmp_path / "r").exists()  # nothing created for a refused run
+
+
+def test_a_results_folder_that_is_not_ours_is_refused_and_left_alone(tmp_path):
+    (tmp_path / "thesis.tex").write_text("precious")
+    assert_one_line_error(invoke("run", "--attempts", 2, "--results", tmp_path), "not written by fagl-bench")
+    assert_one_line_error(invoke("table", "--results", tmp_path), "not written by fagl-bench")
+    assert (tmp_path / "thesis.tex").read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.tex"]
+
+
+def test_table_of_an_empty_store(tmp_path):
+    assert_one_line_error(invoke("table", "--results", tmp_path / "none"), "holds no fagl-bench results")
+
+
+def test_methods_lists_the_references():
+    result = invoke("methods")
+    assert result.exit_code == 0 and "random" in result.output and "oracle" in result.output
