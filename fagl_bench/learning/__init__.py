@@ -1,0 +1,1 @@
+"""Networks, replay and the Double-DQN trainer shared by the learned methods."""

@@ -1,0 +1,129 @@
+"""Double DQN over pixel-wise affordance maps (Eqs. 4-7), shared by FAGL and its learned peers.
+
+The online net picks the next action and the target net evaluates it (van Hasselt et al. 2016);
+the target net is a copy refreshed every `tau` updates. With H = 1 (one-step episodes, the
+paper's setting) the target is the feedback itself unless `bootstrap` is switched on. The loss is
+the importance-weighted squared error on the executed pixel and angle channel, and on the
+opposite angle (phi + 180 deg), which is the same grasp for symmetric jaws.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from fagl_bench.learning.replay import PrioritizedReplay
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    lr: float = 1e-3  # Adam learning rate (the paper)
+    lr_decay: float = 0.9995  # multiplied into the learning rate after every update
+    lr_min: float = 1e-4
+    batch: int = 16
+    tau: int = 3  # target-net refresh period, in updates
+    gamma: float = 1.0
+    bootstrap: bool = False  # H = 1: y = R
+    buffer: int = 3000
+    per_alpha: float = 0.6
+    per_beta: float = 0.4
+    bf16: bool = True  # autocast on CPU for speed; weights stay float32
+
+
+def double_dqn_target(
+    reward: torch.Tensor, q_online_next: torch.Tensor, q_target_next: torch.Tensor, gamma: float, done: torch.Tensor
+) -> torch.Tensor:
+    """y = R + gamma * Q_target(O', argmax_G Q_online(O', G)) (Eq. 6); y = R where done."""
+    flat_online = q_online_next.flatten(1)
+    best = flat_online.argmax(dim=1, keepdim=True)
+    evaluated = q_target_next.flatten(1).gather(1, best).squeeze(1)
+    return reward + gamma * (1.0 - done.float()) * evaluated
+
+
+def opposite(angle: torch.Tensor, n_angles: int) -> torch.Tensor:
+    return (angle + n_angles // 2) % n_angles
+
+
+class DoubleDQN:
+    """The online/target pair, its optimiser and one update step from a prioritized replay."""
+
+    def __init__(self, net: nn.Module, config: DQNConfig, seed: int = 0):
+        self.config = config
+        self.online = net.to(memory_format=torch.channels_last)
+        self.target = copy.deepcopy(self.online).eval()
+        for p in self.target.parameters():
+            p.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.lr)
+        self.updates = 0
+        self.rng = np.random.default_rng([seed, 0xD9])
+
+    @property
+    def lr(self) -> float:
+        return self.optimizer.param_groups[0]["lr"]
+
+    def q_values(self, color: torch.Tensor, depth: torch.Tensor, net: nn.Module | None = None) -> torch.Tensor:
+        net = net or self.online
+        was_training = net.training
+        net.eval()
+        with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.config.bf16):
+            q = net(
+                color.contiguous(memory_format=torch.channels_last), depth.contiguous(memory_format=torch.channels_last)
+            )
+        net.train(was_training)
+        return q.float()
+
+    def update(self, replay: PrioritizedReplay, to_tensors: Callable, next_q: Callable | None = None) -> dict:
+        """One gradient step on a prioritized batch; returns the loss and statistics."""
+        cfg = self.config
+        idx, weights = replay.sample(cfg.batch, self.rng)
+        color, depth = to_tensors(replay.color[idx], replay.depth[idx].astype(np.float32))
+        action = torch.as_tensor(replay.action[idx])
+        reward = torch.as_tensor(replay.reward[idx])
+        if cfg.bootstrap and next_q is not None:
+            q_online_next, q_target_next, done = next_q(idx, self)
+            y = double_dqn_target(reward, q_online_next, q_target_next, cfg.gamma, done)
+        else:
+            y = reward
+        self.online.train()
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+            q = self.online(
+                color.contiguous(memory_format=torch.channels_last), depth.contiguous(memory_format=torch.channels_last)
+            ).float()
+        b = torch.arange(len(idx))
+        rows, cols, angles = action[:, 0], action[:, 1], action[:, 2]
+        q_exec = q[b, angles, rows, cols]
+        q_opp = q[b, opposite(angles, q.shape[1]), rows, cols]
+        w = torch.as_tensor(weights)
+        loss = (w * ((q_exec - y) ** 2 + (q_opp - y) ** 2) / 2).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        for group in self.optimizer.param_groups:
+            group["lr"] = max(group["lr"] * cfg.lr_decay, cfg.lr_min)
+        self.updates += 1
+        if self.updates % cfg.tau == 0:
+            self.target.load_state_dict(self.online.state_dict())
+        td = (q_exec - y).detach().numpy()
+        replay.update(idx, td)
+        return {"loss": float(loss.detach()), "q_exec": float(q_exec.detach().mean()), "lr": self.lr}
+
+    def state_dict(self) -> dict:
+        return {
+            "online": self.online.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "updates": self.updates,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.online.load_state_dict(state["online"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.updates = int(state["updates"])
+        self.rng.bit_generator.state = state["rng"]
