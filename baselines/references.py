@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.methods import N_ANGLES, MethodContext
-from fagl_bench.quality import binarize, deg_from_binary
+from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.types import Attempt, Grasp, Observation
 
@@ -70,15 +69,14 @@ class OracleMethod(_Reference):
 
     def __init__(self, context: MethodContext):
         super().__init__(context)
-        self._tried: set[tuple[int, int, int]] = set()
-        self._last_mask: np.ndarray | None = None
+        self.memory = RetryMemory(radius_px=0)  # the exact cells it tried on an unchanged scene
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         world = self.context.world
         if world is None:
             raise RuntimeError("the oracle needs the world (it reads the true geometry)")
         ws, n = self.context.workspace, obs.depth.shape[0]
-        self._forget_if_changed(obs)
+        self.memory.see(obs)
         best: _Candidate | None = None
         for body in world.parts_in_workspace():
             if _buried(world, body):  # something rests on it: lifting it would lift that too
@@ -95,11 +93,9 @@ class OracleMethod(_Reference):
             for k, offset in enumerate(offsets):
                 cx, cy = np.asarray(pose.position[:2]) + offset
                 row, col = ws.pixel_of(cx, cy)
-                if not (0 <= row < n and 0 <= col < n):
+                if not (0 <= row < n and 0 <= col < n) or self.memory.is_blocked(int(row), int(col)):
                     continue
                 for a in range(self.unique_angles):
-                    if (int(row), int(col), a) in self._tried:
-                        continue
                     grasp = self.context.grasp_at(obs, int(row), int(col), a)
                     check = check_grasp(world, grasp, self.context.gripper)
                     score = (
@@ -116,18 +112,8 @@ class OracleMethod(_Reference):
                         best = _Candidate(score, grasp)
         if best is None:  # nothing (left) to try
             return RandomMethod(self.context).act(obs)
-        self._tried.add(best.grasp.pixel)
+        self.memory.remember(best.grasp.pixel[0], best.grasp.pixel[1])
         return best.grasp
-
-    def _forget_if_changed(self, obs: Observation) -> None:
-        """Remember the grasps tried on an unchanged scene, so a failed one is not repeated.
-
-        (The oracle's only memory: its own last choices and what the scene looked like.)
-        """
-        mask = binarize(obs.color)
-        if self._last_mask is None or deg_from_binary(self._last_mask, mask).union > 0.10:
-            self._tried = set()
-            self._last_mask = mask
 
 
 def _buried(world, body: int) -> bool:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 from rich import box
@@ -48,6 +48,9 @@ def heightmap_preview(color, width: int = 56) -> Text:
 
 
 ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
+NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
+ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]
+DeltaOption = Annotated[float, typer.Option(help="Scale of the destruction tolerance C during training.")]
 
 
 def _fail(exc: FaglError) -> typer.Exit:
@@ -161,11 +164,29 @@ def run(
     deg_norm: Annotated[str, typer.Option(help="DEG normalization driving ADG: union or hw.")] = "union",
     force: Annotated[bool, typer.Option(help="Run again even if this run is already stored.")] = False,
     fit_gripper: FitOption = False,
+    net: NetOption = "lite",
+    profile: ProfileOption = "quick",
+    delta: DeltaOption = 1.0,
 ) -> None:
-    """Evaluate a method with the restorative protocol and store one row per attempt."""
+    """Evaluate a method with the restorative protocol and store one row per attempt.
+
+    A learned method is evaluated from its checkpoint for (net, profile, delta, seed), trained
+    first if there is none.
+    """
     from fagl_bench.bench.evaluate import EvalConfig
 
-    config = EvalConfig(method, scenario, objects, attempts, seed, deg_norm, fit_gripper=fit_gripper)
+    config = EvalConfig(
+        method,
+        scenario,
+        objects,
+        attempts,
+        seed,
+        deg_norm,
+        fit_gripper=fit_gripper,
+        profile=profile,
+        net=net,
+        delta=delta,
+    )
     _run_with_progress(config, results, force)
 
 
@@ -198,23 +219,28 @@ def _run_with_progress(config, results: Path, force: bool) -> None:
     except FaglError as exc:
         raise _fail(exc) from None
     successes = []
-    label = f"{config.method} / {config.scenario} / {Path(config.objects).name}"
+    label = f"{config.label} / {config.scenario} / {Path(config.objects).name}"
     with Progress(
         TextColumn(label),
+        TextColumn("{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
         TextColumn("GSR {task.fields[gsr]}"),
         TimeElapsedColumn(),
         console=console,
+        transient=True,
     ) as progress:
-        task = progress.add_task("run", total=config.attempts, gsr="-")
+        task = progress.add_task("", total=config.attempts, gsr="-")
 
         def advance(row: dict) -> None:
             successes.append(row["g"])
-            progress.update(task, advance=1, gsr=f"{sum(successes) / len(successes):.2f}")
+            progress.update(task, advance=1, description="", gsr=f"{sum(successes) / len(successes):.2f}")
+
+        def trained(row: dict) -> None:  # a learned method without a checkpoint trains first
+            progress.update(task, description=f"training {row['grasp']}")
 
         try:
-            result = run_benchmark(config, results, force=force, on_attempt=advance)
+            result = run_benchmark(config, results, force=force, on_attempt=advance, on_train_grasp=trained)
         except FaglError as exc:
             progress.stop()
             raise _fail(exc) from None
@@ -277,6 +303,107 @@ def table(
             values = summary.cells.get((method, s))
             cells += [format_cell(values, m) for m in METRICS[:4]]
         out.add_row(method, *cells)
-    (console if console.is_terminal else Console(width=max(console.width, 132))).print(out)
+    (console if console.is_terminal else Console(width=max(console.width, 150))).print(out)
     ns = sorted({int(v["n"]) for v in summary.cells.values()})
     console.print(f"attempts per cell: {', '.join(map(str, ns))}")
+
+
+@app.command()
+def train(
+    method: Annotated[str, typer.Option(help="A learned method (see `fagl-bench methods`).")] = "fagl",
+    stage: Annotated[Optional[str], typer.Option(help="Train only this stage: blocks or seen.")] = None,  # noqa: UP045
+    grasps: Annotated[Optional[int], typer.Option(help="Override the budget (per stage).")] = None,  # noqa: UP045
+    delta: DeltaOption = 1.0,
+    net: NetOption = "lite",
+    profile: ProfileOption = "quick",
+    seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
+    results: ResultsOption = Path("results"),
+    checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
+) -> None:
+    """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.bench.train import TrainConfig
+    from fagl_bench.bench.train import train as run_training
+
+    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every)
+    try:
+        config.validate()
+        ResultStore.open(results)
+    except FaglError as exc:
+        raise _fail(exc) from None
+    window: list[dict] = []
+    stats = "GSR {task.fields[gsr]}  R {task.fields[r]}  loss {task.fields[loss]}  eps {task.fields[eps]}"
+    with Progress(
+        TextColumn(f"train {config.run_id}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn(stats),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    ) as progress:
+        task = progress.add_task("train", total=config.budget, gsr="-", r="-", loss="-", eps="-")
+
+        def advance(row: dict) -> None:
+            window.append(row)
+            recent = window[-50:]
+            losses = [r["loss"] for r in recent if r["loss"] == r["loss"]]
+            progress.update(
+                task,
+                completed=row["grasp"],
+                gsr=f"{sum(r['g'] for r in recent) / len(recent):.2f}",
+                r=f"{sum(r['feedback'] for r in recent) / len(recent):.2f}",
+                loss=f"{sum(losses) / len(losses):.3f}" if losses else "-",
+                eps=f"{row['epsilon']:.2f}",
+            )
+
+        try:
+            result = run_training(config, results, on_grasp=advance)
+        except FaglError as exc:
+            progress.stop()
+            raise _fail(exc) from None
+        except KeyboardInterrupt:
+            progress.stop()
+            err_console.print("interrupted: run the same command again to resume from the latest checkpoint")
+            raise typer.Exit(code=130) from None
+    if result.wall_s == 0.0:
+        console.print(f"already trained: {result.checkpoint}")
+        return
+    log = result.log
+    resumed = f" (resumed at {result.resumed_from})" if result.resumed_from else ""
+    rate = (result.grasps - result.resumed_from) / max(result.wall_s, 1e-9)
+    console.print(
+        f"{result.run_id}: {result.grasps}/{config.budget} grasps{resumed}, {rate:.2f} grasps/s; "
+        f"last 100: GSR {log['g'].tail(100).mean():.2f}, mean R {log['feedback'].tail(100).mean():.2f}; "
+        f"checkpoint {result.checkpoint}",
+        highlight=False,
+    )
+
+
+@app.command()
+def latency(
+    method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
+    net: NetOption = "lite",
+    calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
+) -> None:
+    """Median and p90 milliseconds per decision (observation in, grasp out)."""
+    from fagl_bench.bench.latency import measure_latency
+    from fagl_bench.methods import method_spec
+
+    try:
+        method_spec(method)
+        if calls < 50:
+            raise FaglError(f"--calls must be at least 50, got {calls}")
+        if net not in ("lite", "paper"):
+            raise FaglError(f"unknown --net '{net}': choose lite or paper")
+        result = measure_latency(method, net=net, calls=calls)
+    except FaglError as exc:
+        raise _fail(exc) from None
+    what = f"{method} ({result.net})" if result.net else method
+    console.print(
+        f"{what}: median {result.median_ms:.1f} ms, p90 {result.p90_ms:.1f} ms per decision "
+        f"over {result.calls} calls, {result.threads} threads",
+        highlight=False,
+    )

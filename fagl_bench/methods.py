@@ -61,6 +61,44 @@ class MethodContext:
         return grasp_at_pixel(obs.depth, row, col, angle_index, N_ANGLES, self.workspace, self.gripper)
 
 
+class RetryMemory:
+    """The grasps a method has tried on a scene that has not visibly changed since.
+
+    A successful grasp removes a part, so a scene that looks the same (Otsu masks within
+    `change` union-DEG of each other) means the last grasp failed. A deterministic policy would
+    choose it again until the protocol's 10-failures rule ends the scene; methods that choose by
+    argmax skip cells within `radius_px` of the grasps already tried instead. The memory holds
+    only the method's own choices and what it saw: no simulator state.
+    """
+
+    def __init__(self, change: float = 0.10, radius_px: int = 3):
+        self.change, self.radius = change, radius_px
+        self.tried: list[tuple[int, int]] = []
+        self._mask: np.ndarray | None = None
+
+    def see(self, obs: Observation) -> None:
+        from fagl_bench.quality import binarize, deg_from_binary
+
+        mask = binarize(obs.color)
+        if self._mask is None or deg_from_binary(self._mask, mask).union > self.change:
+            self.tried = []
+        self._mask = mask
+
+    def remember(self, row: int, col: int) -> None:
+        self.tried.append((row, col))
+
+    def blocked(self, shape: tuple[int, int]) -> np.ndarray:
+        """Boolean (rows, cols) map of the cells to skip."""
+        out = np.zeros(shape, dtype=bool)
+        r = self.radius
+        for row, col in self.tried:
+            out[max(row - r, 0) : row + r + 1, max(col - r, 0) : col + r + 1] = True
+        return out
+
+    def is_blocked(self, row: int, col: int) -> bool:
+        return any(abs(row - r) <= self.radius and abs(col - c) <= self.radius for r, c in self.tried)
+
+
 @dataclass(frozen=True)
 class MethodSpec:
     name: str
@@ -71,9 +109,10 @@ class MethodSpec:
     learned: bool
     privileged: bool = False
 
-    def build(self, context: MethodContext) -> Method:
+    def build(self, context: MethodContext, config: object | None = None) -> Method:
         module, attr = self.target.split(":")
-        return getattr(importlib.import_module(module), attr)(context)
+        cls = getattr(importlib.import_module(module), attr)
+        return cls(context) if config is None else cls(context, config)
 
 
 REGISTRY: dict[str, MethodSpec] = {
@@ -86,6 +125,14 @@ REGISTRY: dict[str, MethodSpec] = {
             "depth",
             "none",
             False,
+        ),
+        MethodSpec(
+            "fagl",
+            "fagl_bench.fagl:FaglMethod",
+            "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)",
+            "RGB-D",
+            "ADG-augmented (Eq. 9)",
+            True,
         ),
         MethodSpec(
             "oracle",
@@ -106,8 +153,9 @@ def method_spec(name: str) -> MethodSpec:
     return REGISTRY[name]
 
 
-def make_method(name: str, context: MethodContext) -> Method:
+def make_method(name: str, context: MethodContext, config: object | None = None) -> Method:
+    """Build a method by name; only a privileged method keeps the world in its context."""
     spec = method_spec(name)
     if not spec.privileged:
         context = MethodContext(context.seed, context.workspace, context.gripper, world=None)
-    return spec.build(context)
+    return spec.build(context, config)

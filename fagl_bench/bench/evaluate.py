@@ -42,6 +42,9 @@ class EvalConfig:
     deg_norm: str = "union"
     max_failures_in_a_row: int = 10
     fit_gripper: bool = False
+    profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
+    net: str = "lite"
+    delta: float = 1.0  # learned methods: the tolerance scale they were trained with
 
     def validate(self) -> None:
         method_spec(self.method)
@@ -54,9 +57,25 @@ class EvalConfig:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
 
     @property
+    def learned(self) -> bool:
+        return method_spec(self.method).learned
+
+    @property
+    def label(self) -> str:
+        """The method as it appears in tables: learned ones carry their net, profile and delta."""
+        if not self.learned:
+            return self.method
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}"
+
+    @property
     def run_id(self) -> str:
         objects = Path(self.objects).name if "/" in self.objects else self.objects
-        return f"{self.method}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
+        return f"{self.label}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
+
+    def train_config(self):
+        from fagl_bench.bench.train import TrainConfig
+
+        return TrainConfig(self.method, self.profile, delta=self.delta, net=self.net, seed=self.seed)
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: float) -> dict:
@@ -67,6 +86,10 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: floa
     return {
         "run_id": config.run_id,
         "method": config.method,
+        "label": config.label,
+        "net": config.net if config.learned else "",
+        "profile": config.profile if config.learned else "",
+        "delta": config.delta if config.learned else None,
         "scenario": config.scenario,
         "objects": config.objects,
         "seed": config.seed,

@@ -27,6 +27,7 @@ def run_benchmark(
     results: Path,
     force: bool = False,
     on_attempt: Callable[[dict], None] | None = None,
+    on_train_grasp: Callable[[dict], None] | None = None,
 ) -> RunResult:
     config.validate()
     store = ResultStore.open(results)
@@ -36,6 +37,14 @@ def run_benchmark(
         return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
     rows: list[dict] = []
     start = time.perf_counter()
+    method = None
+    if config.learned:  # evaluate the matching checkpoint, training it first if there is none
+        from fagl_bench.bench.train import has_checkpoint, load_trained, train
+
+        train_config = config.train_config()
+        if not has_checkpoint(results, train_config):
+            train(train_config, results, on_grasp=on_train_grasp)
+        method = load_trained(results, train_config)
     store.write_manifest(run_id, manifest(config, 0.0, 0, complete=False))
 
     def keep(row: dict) -> None:
@@ -44,7 +53,7 @@ def run_benchmark(
         if on_attempt:
             on_attempt(row)
 
-    evaluate(config, on_attempt=keep)
+    evaluate(config, method=method, on_attempt=keep)
     wall = time.perf_counter() - start
     store.write_manifest(run_id, manifest(config, wall, len(rows), complete=True))
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))

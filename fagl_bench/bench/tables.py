@@ -39,7 +39,8 @@ class SummaryTable:
 def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> SummaryTable:
     chosen = rows[rows["objects"] == objects] if len(rows) else rows
     cells: dict[tuple[str, str], dict[str, float]] = {}
-    for (method, scenario), group in chosen.groupby(["method", "scenario"]) if len(chosen) else []:
+    key = "label" if "label" in chosen else "method"
+    for (method, scenario), group in chosen.groupby([key, "scenario"]) if len(chosen) else []:
         g, a = group["g"].to_numpy(bool), group["adg"].to_numpy(float)
         gsr_v, aadg_v = gsr(g), aadg(g, a)
         cells[(method, scenario)] = {
@@ -50,10 +51,16 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
             "n": float(len(group)),
         }
     present = {m for m, _ in cells}
-    methods = tuple(m for m in METHOD_ORDER if m in present) + tuple(sorted(present - set(METHOD_ORDER)))
+    methods = tuple(sorted(present, key=lambda m: (_rank(m), m)))
     scenarios = tuple(s for s in SCENARIOS if any(sc == s for _, sc in cells))
     norms = tuple(sorted(chosen["deg_norm"].unique())) if len(chosen) else ()
     return SummaryTable(objects, norms, methods, scenarios, cells, alpha)
+
+
+def _rank(label: str) -> int:
+    """Position of a method (or a learned method's label, 'fagl-lite-quick-d1') in the paper's order."""
+    name = label.split("-")[0]
+    return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)
 
 
 def to_markdown(table: SummaryTable) -> str:

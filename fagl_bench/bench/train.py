@@ -1,0 +1,290 @@
+"""The training protocol (DESIGN.md 3.6): grasp, execute with RSS, record, update; checkpoint; resume.
+
+A profile is a list of stages (object set, scenario, grasps): `paper` is 2500 grasps on blocks
+then 500 on seen workpieces; `quick` a budget that finishes in about 10 minutes on 2 cores;
+`smoke` one that finishes in under a minute (for tests). Training scenes are fresh draws from
+training seeds (below the test seeds), cleared one after another like evaluation scenes.
+
+Every `checkpoint_every` grasps (and at the end) the whole learner state, replay buffer
+included, is written atomically with the position in the budget, so a run that is interrupted
+(Ctrl-C or a kill) resumes where its last checkpoint left off and reaches the same budget
+without repeating or losing samples.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.errors import FaglError
+from fagl_bench.methods import MethodContext, make_method, method_spec
+from fagl_bench.sim.camera import Camera
+from fagl_bench.sim.objects import load_object_set
+from fagl_bench.sim.rss import RestorativeExecutor
+from fagl_bench.sim.scenes import SCENARIOS, generate_scene, load_scenario
+from fagl_bench.sim.world import World
+
+
+@dataclass(frozen=True)
+class Stage:
+    objects: str
+    scenario: str  # a scenario name, or "mixed": single, scattered and cluttered scenes in turn
+    grasps: int
+
+
+def _scenario_of(stage: Stage, scene_counter: int) -> str:
+    return SCENARIOS[scene_counter % len(SCENARIOS)] if stage.scenario == "mixed" else stage.scenario
+
+
+PROFILES: dict[str, tuple[Stage, ...]] = {
+    "smoke": (Stage("blocks", "mixed", 24), Stage("seen", "mixed", 16)),
+    "quick": (Stage("blocks", "mixed", 500), Stage("seen", "mixed", 400)),
+    "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
+}
+STAGES = ("blocks", "seen")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    method: str = "fagl"
+    profile: str = "quick"
+    stage: str | None = None  # train only this stage of the profile
+    grasps: int | None = None  # override the stage budgets (with --stage: that stage's budget)
+    delta: float = 1.0
+    net: str = "lite"
+    seed: int = 0
+    checkpoint_every: int = 50
+
+    def validate(self) -> None:
+        spec = method_spec(self.method)
+        if not spec.learned:
+            raise FaglError(f"'{self.method}' does not learn; nothing to train")
+        if self.profile not in PROFILES:
+            raise FaglError(f"unknown --profile '{self.profile}': choose {', '.join(PROFILES)}")
+        if self.stage is not None and self.stage not in STAGES:
+            raise FaglError(f"unknown --stage '{self.stage}': choose {', '.join(STAGES)}")
+        if self.grasps is not None and self.grasps <= 0:
+            raise FaglError(f"--grasps must be a positive number, got {self.grasps}")
+        if not self.delta > 0:
+            raise FaglError(f"--delta must be a positive number, got {self.delta}")
+        if self.net not in ("lite", "paper"):
+            raise FaglError(f"unknown --net '{self.net}': choose lite or paper")
+        if self.seed < 0:
+            raise FaglError(f"--seed must not be negative, got {self.seed}")
+
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        stages = PROFILES[self.profile]
+        if self.stage is not None:
+            stages = tuple(s for s in stages if s.objects == self.stage)
+        if self.grasps is not None:
+            stages = tuple(Stage(s.objects, s.scenario, self.grasps) for s in stages)
+        return stages
+
+    @property
+    def budget(self) -> int:
+        return sum(s.grasps for s in self.stages)
+
+    @property
+    def run_id(self) -> str:
+        stage = f"_{self.stage}" if self.stage else ""
+        grasps = f"_{self.grasps}" if self.grasps else ""
+        return f"{self.method}__{self.profile}{stage}{grasps}__{self.net}__delta{self.delta:g}__seed{self.seed}"
+
+
+def checkpoint_dir(results: Path, config: TrainConfig) -> Path:
+    return Path(results) / "checkpoints" / config.run_id
+
+
+def final_checkpoint(results: Path, config: TrainConfig) -> Path:
+    return checkpoint_dir(results, config) / "final.pt"
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    run_id: str
+    log: pd.DataFrame
+    checkpoint: Path
+    grasps: int
+    resumed_from: int
+    wall_s: float
+
+
+def build_method(config: TrainConfig, world: World | None = None):
+    from fagl_bench.fagl import FaglConfig
+
+    options = {"fagl": lambda: FaglConfig(net=config.net, delta=config.delta)}
+    if config.method not in options:
+        raise FaglError(f"no training options for '{config.method}'")
+    return make_method(config.method, MethodContext(seed=config.seed, world=world), options[config.method]())
+
+
+def train(
+    config: TrainConfig,
+    results: Path,
+    on_grasp: Callable[[dict], None] | None = None,
+    stop_after: int | None = None,
+) -> TrainResult:
+    """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests)."""
+    config.validate()
+    ResultStore.open(results)  # checkpoints live in a results folder of ours
+    folder = checkpoint_dir(results, config)
+    latest, final = folder / "latest.pt", folder / "final.pt"
+    log_path = folder / "log.parquet"
+    start = time.perf_counter()
+    if final.exists():  # already trained to this budget
+        log = pd.read_parquet(log_path) if log_path.exists() else pd.DataFrame()
+        return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
+    with World(DEFAULT_WORLD) as world:
+        method = build_method(config, world)
+        done, scene_counter, log_rows = 0, 0, []
+        if latest.exists():
+            meta = method.load(latest)
+            _check_meta(meta, config)
+            done, scene_counter = int(meta["grasps_done"]), int(meta["scene_counter"])
+            if log_path.exists():
+                log_rows = pd.read_parquet(log_path).to_dict("records")[:done]
+        resumed_from = done
+        camera = Camera(world.config.camera)
+        executor = RestorativeExecutor(world, camera)
+        offset = 0
+        for stage_index, stage in enumerate(config.stages):
+            stage_end = offset + stage.grasps
+            if done >= stage_end:
+                offset = stage_end
+                continue
+            objects = load_object_set(stage.objects)
+            maps, failures = None, 0
+            while done < stage_end:
+                if stop_after is not None and done - resumed_from >= stop_after:
+                    break
+                if maps is None or not world.parts_in_workspace() or failures >= 10:
+                    seed = (config.seed * 100_003 + scene_counter) % TEST_SEED_BASE  # training seeds only
+                    scenario = load_scenario(_scenario_of(stage, scene_counter))
+                    generate_scene(world, camera, scenario, objects, seed)
+                    scene_counter += 1
+                    executor.attach()
+                    maps, failures = executor.observe(), 0
+                obs = executor.observation(maps)
+                grasp = method.act(obs, explore=True)
+                outcome = executor.execute(grasp, maps)
+                attempt = outcome.attempt
+                method.record(attempt, obs, executor.observation(outcome.after))
+                stats = method.update()
+                done += 1
+                failures = 0 if attempt.g else failures + 1
+                row = {
+                    "grasp": done,
+                    "stage": stage.objects,
+                    "scenario": scenario.name,
+                    "g": attempt.g,
+                    "explored": bool(getattr(method, "last_explored", False)),
+                    "outcome": attempt.outcome,
+                    "deg_union": attempt.deg_union,
+                    "deg_hw": attempt.deg_hw,
+                    "feedback": method.label(attempt),
+                    "loss": stats.get("loss", float("nan")),
+                    "epsilon": method.epsilon,
+                    "lr": stats.get("lr", float("nan")),
+                }
+                log_rows.append(row)
+                if on_grasp:
+                    on_grasp(row)
+                maps = outcome.next
+                if done % config.checkpoint_every == 0 or done == config.budget:
+                    _save(method, latest, config, done, scene_counter, stage_index, log_rows, log_path)
+            offset = stage_end
+            if stop_after is not None and done - resumed_from >= stop_after:
+                break
+        if done >= config.budget:
+            _save(method, final, config, done, scene_counter, len(config.stages) - 1, log_rows, log_path)
+            _plot_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", config)
+    return TrainResult(
+        config.run_id,
+        pd.DataFrame(log_rows),
+        final if done >= config.budget else latest,
+        done,
+        resumed_from,
+        time.perf_counter() - start,
+    )
+
+
+def _save(
+    method,
+    path: Path,
+    config: TrainConfig,
+    done: int,
+    scene_counter: int,
+    stage_index: int,
+    log_rows: list[dict],
+    log_path: Path,
+) -> None:
+    meta = {
+        "train_config": asdict(config),
+        "grasps_done": done,
+        "scene_counter": scene_counter,
+        "stage_index": stage_index,
+        "budget": config.budget,
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = log_path.with_name(log_path.name + ".tmp")
+    pd.DataFrame(log_rows).to_parquet(tmp, index=False)
+    tmp.replace(log_path)
+    method.save(path, meta)
+
+
+def _check_meta(meta: dict, config: TrainConfig) -> None:
+    stored = meta.get("train_config", {})
+    for key in ("method", "profile", "delta", "net", "seed", "stage", "grasps"):
+        if stored.get(key) != getattr(config, key):
+            raise FaglError(
+                f"the checkpoint in results was trained with {key}={stored.get(key)!r}, not {getattr(config, key)!r}"
+            )
+
+
+def _plot_curve(log: pd.DataFrame, path: Path, config: TrainConfig, window: int = 50) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if log.empty:
+        return
+    w = max(1, min(window, len(log) // 5 or 1))
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    ax.plot(log["grasp"], log["g"].astype(float).rolling(w, min_periods=1).mean(), label=f"GSR (running {w})")
+    if "explored" in log:
+        greedy = log[~log["explored"].astype(bool)]
+        ax.plot(
+            greedy["grasp"], greedy["g"].astype(float).rolling(w, min_periods=1).mean(), label="GSR of greedy grasps"
+        )
+    ax.plot(log["grasp"], log["feedback"].rolling(w, min_periods=1).mean(), label="mean feedback R")
+    ax.plot(log["grasp"], log["epsilon"], label="epsilon", linestyle=":")
+    boundary = log.index[log["stage"] != log["stage"].iloc[0]]
+    if len(boundary):
+        ax.axvline(log["grasp"].iloc[boundary[0]], color="gray", linewidth=0.8)
+    ax.set_xlabel("training grasp")
+    ax.set_title(f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})")
+    ax.legend(loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def load_trained(results: Path, config: TrainConfig, world: World | None = None):
+    """The trained method for this configuration, from its final checkpoint."""
+    method = build_method(config, world)
+    meta = method.load(final_checkpoint(results, config))
+    _check_meta(meta, config)
+    return method
+
+
+def has_checkpoint(results: Path, config: TrainConfig) -> bool:
+    return final_checkpoint(results, config).exists()
