@@ -65,7 +65,7 @@ def tiny_tensors(color, depth):
 def test_update_moves_the_executed_and_the_opposite_angle_only():
     replay = PrioritizedReplay(capacity=4, size=8)
     replay.add(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), (2, 5, 3), reward=2.0)
-    dqn = DoubleDQN(TableNet(), DQNConfig(lr=0.1, lr_decay=1.0, batch=4, bf16=False))
+    dqn = DoubleDQN(TableNet(), DQNConfig(lr=0.1, lr_decay=1.0, batch=4, bf16=False, augment=False))
     for _ in range(60):
         dqn.update(replay, tiny_tensors)
     q = dqn.online.q.detach()
@@ -105,3 +105,23 @@ def test_checkpoint_errors_are_clear(tmp_path):
         load_checkpoint(tmp_path / "vgl.pt", "fagl")
     with pytest.raises(CheckpointError, match="no checkpoint"):
         load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_rotation_augmentation_moves_the_grasp_pixel_with_the_scene():
+    from fagl_bench.learning.dqn import rotate_samples
+
+    color = torch.zeros(3, 3, 224, 224)
+    depth = torch.zeros(3, 1, 224, 224)
+    cells = [(60, 150), (120, 40), (200, 200)]
+    for i, (r, c) in enumerate(cells):
+        depth[i, 0, r - 2 : r + 3, c - 2 : c + 3] = 1.0  # a small part at the grasp pixel
+    action = torch.tensor([[r, c, 4] for r, c in cells])
+    steps = torch.tensor([0, 9, 4])  # 0, 180 and 80 degrees
+    _, turned, moved = rotate_samples(color, depth, action, steps, 18)
+    for i in range(3):
+        row, col, angle = moved[i].tolist()
+        if i < 2 or (row, col) != tuple(cells[i]):  # (the last one may leave the image and stay)
+            assert turned[i, 0, row, col] > 0.5  # the part is still under the grasp pixel
+            assert angle == (4 + steps[i].item()) % 18
+    assert moved[1, 0].item() == 223 - 120 and moved[1, 1].item() == 223 - 40  # 180 deg is exact
+    assert torch.allclose(turned[0], depth[0], atol=1e-4)  # 0 steps: unchanged

@@ -48,6 +48,10 @@ PROFILES: dict[str, tuple[Stage, ...]] = {
     "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
 }
 STAGES = ("blocks", "seen")
+# FAGL's exploration schedule max(0.5 * decay^t, 0.1), per profile: the paper's 0.9998 over 3000
+# grasps; a short budget reaches the 0.1 floor within its first 60 % instead of spending half of
+# it on random grasps (DESIGN.md 4: "unless configured").
+EPSILON_DECAY = {"smoke": 0.9998, "quick": 0.997, "paper": 0.9998}
 
 
 @dataclass(frozen=True)
@@ -119,7 +123,9 @@ class TrainResult:
 def build_method(config: TrainConfig, world: World | None = None):
     from fagl_bench.fagl import FaglConfig
 
-    options = {"fagl": lambda: FaglConfig(net=config.net, delta=config.delta)}
+    options = {
+        "fagl": lambda: FaglConfig(net=config.net, delta=config.delta, epsilon_decay=EPSILON_DECAY[config.profile])
+    }
     if config.method not in options:
         raise FaglError(f"no training options for '{config.method}'")
     return make_method(config.method, MethodContext(seed=config.seed, world=world), options[config.method]())

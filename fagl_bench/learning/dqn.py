@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional
 
 from fagl_bench.learning.replay import PrioritizedReplay
 
@@ -33,6 +34,7 @@ class DQNConfig:
     per_alpha: float = 0.6
     per_beta: float = 0.4
     bf16: bool = True  # autocast on CPU for speed; weights stay float32
+    augment: bool = True  # rotate each replayed sample by a random multiple of the angle step
 
 
 def double_dqn_target(
@@ -47,6 +49,42 @@ def double_dqn_target(
 
 def opposite(angle: torch.Tensor, n_angles: int) -> torch.Tensor:
     return (angle + n_angles // 2) % n_angles
+
+
+def rotate_samples(
+    color: torch.Tensor, depth: torch.Tensor, action: torch.Tensor, steps: torch.Tensor, n_angles: int
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Turn each sample's scene by `steps` x (360 / n_angles) degrees about the workspace centre.
+
+    The heightmaps are resampled (cells rotated in from outside read 0, like unseen cells), the
+    grasp pixel moves with the scene and its angle channel shifts by `steps`: the same grasp on
+    the same parts, seen turned. Samples whose grasp pixel would leave the image stay as they are.
+    """
+    b, _, h, w = color.shape
+    theta = steps.float() * (2 * torch.pi / n_angles)
+    cos, sin = torch.cos(theta), torch.sin(theta)
+    c_row, c_col = (h - 1) / 2, (w - 1) / 2
+    rows, cols, angles = action[:, 0].float() - c_row, action[:, 1].float() - c_col, action[:, 2]
+    new_col = torch.round(c_col + cols * cos + rows * sin).long()
+    new_row = torch.round(c_row - cols * sin + rows * cos).long()
+    inside = (new_row >= 0) & (new_row < h) & (new_col >= 0) & (new_col < w)
+    cos, sin = torch.where(inside, cos, 1.0), torch.where(inside, sin, 0.0)
+    # output cell (u', v') samples the input at R(theta) (u', v') in normalised coordinates
+    affine = torch.stack(
+        [torch.stack([cos, -sin, torch.zeros_like(cos)], 1), torch.stack([sin, cos, torch.zeros_like(cos)], 1)], 1
+    )
+    grid = functional.affine_grid(affine, [b, 1, h, w], align_corners=False)
+    color = functional.grid_sample(color, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+    depth = functional.grid_sample(depth, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+    moved = torch.stack(
+        [
+            torch.where(inside, new_row, action[:, 0]),
+            torch.where(inside, new_col, action[:, 1]),
+            torch.where(inside, (angles + steps) % n_angles, angles),
+        ],
+        1,
+    )
+    return color, depth, moved
 
 
 class DoubleDQN:
@@ -84,6 +122,10 @@ class DoubleDQN:
         color, depth = to_tensors(replay.color[idx], replay.depth[idx].astype(np.float32))
         action = torch.as_tensor(replay.action[idx])
         reward = torch.as_tensor(replay.reward[idx])
+        if cfg.augment and not cfg.bootstrap:
+            n_angles = self.online.config.n_angles if hasattr(self.online, "config") else 18
+            steps = torch.as_tensor(self.rng.integers(n_angles, size=len(idx)))
+            color, depth, action = rotate_samples(color, depth, action, steps, n_angles)
         if cfg.bootstrap and next_q is not None:
             q_online_next, q_target_next, done = next_q(idx, self)
             y = double_dqn_target(reward, q_online_next, q_target_next, cfg.gamma, done)
