@@ -8,7 +8,6 @@ image, a scale-free value that is 0 when nothing moved and the default that driv
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -58,9 +57,6 @@ def deg(color_before: np.ndarray, color_after: np.ndarray) -> Deg:
 def adg(p: float) -> float:
     """ADG A = 1 - P (Eq. 2); any non-increasing function of P may stand in its place."""
     return 1.0 - p
-
-
-ADG_FUNCTIONS: dict[str, Callable[[float], float]] = {"linear": adg}
 
 
 def tolerance(n: int = 3, delta: float = 1.0, steps: str = "equation") -> tuple[float, ...]:

@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
-from fagl_bench.bench.evaluate import EvalConfig, evaluate
+from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
 from fagl_bench.quality import deg
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor, disturbance
 from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
 from fagl_bench.sim.world import World
-from fagl_bench.types import Grasp
+from fagl_bench.types import OUTCOMES, Grasp
 
 SEEN = None
 
@@ -159,13 +159,14 @@ def test_cluttered_runs_complete_and_account_for_every_part(method):
         removed = sum(r["g"] for r in scene_rows)
         assert removed <= parts
         for r in scene_rows:
+            assert r["outcome"] in OUTCOMES
             assert r["g"] == (r["outcome"] == "success")
             assert r["g"] == (r["grasped_kind"] != "")
     assert all(0.0 <= r["deg_union"] <= 1.0 and r["adg"] == pytest.approx(1 - r["deg_union"]) for r in rows)
 
 
 def test_same_seed_gives_identical_rows():
-    timing = {"decide_s", "physics_s", "render_s", "total_s"}
+    timing = set(TIMING_COLUMNS)
     first = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
     second = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
     strip = [[{k: v for k, v in r.items() if k not in timing} for r in rows] for rows in (first, second)]

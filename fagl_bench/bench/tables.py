@@ -24,17 +24,6 @@ class SummaryTable:
     cells: dict[tuple[str, str], dict[str, float]]
     alpha: float
 
-    def frame(self) -> pd.DataFrame:
-        """A wide frame: one row per method, columns (scenario, metric)."""
-        data = {
-            (s, m): [self.cells.get((method, s), {}).get(m, float("nan")) for method in self.methods]
-            for s in self.scenarios
-            for m in METRICS
-        }
-        frame = pd.DataFrame(data, index=pd.Index(self.methods, name="method"))
-        frame.columns = pd.MultiIndex.from_tuples(frame.columns, names=["scenario", "metric"])
-        return frame
-
 
 def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> SummaryTable:
     chosen = rows[rows["objects"] == objects] if len(rows) else rows
