@@ -47,7 +47,7 @@ class FaglMethod:
         if config.net not in NETS:
             raise ValueError(f"unknown net '{config.net}': choose {', '.join(NETS)}")
         torch.manual_seed(context.seed)
-        self.dqn = DoubleDQN(RANet(NETS[config.net]), config.dqn, seed=context.seed)
+        self.dqn = DoubleDQN(self.build_net(config), config.dqn, seed=context.seed)
         self.replay = PrioritizedReplay(
             config.dqn.buffer, context.workspace.pixels, config.dqn.per_alpha, config.dqn.per_beta
         )
@@ -56,6 +56,10 @@ class FaglMethod:
         self.last_explored = False  # whether the last grasp was a random exploration grasp
         self.grasps_seen = 0
         self.c = tolerance(3, config.delta, config.adg_steps)
+
+    @staticmethod
+    def build_net(config) -> torch.nn.Module:
+        return RANet(NETS[config.net])
 
     # --- acting ----------------------------------------------------------------------------
 

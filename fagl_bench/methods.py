@@ -135,6 +135,14 @@ REGISTRY: dict[str, MethodSpec] = {
             True,
         ),
         MethodSpec(
+            "aspn",
+            "baselines.aspn:AspnMethod",
+            "ASPN-style: one pass from RGB to an affordance over (position, angle)",
+            "RGB",
+            "binary (success)",
+            True,
+        ),
+        MethodSpec(
             "oracle",
             "baselines.references:OracleMethod",
             "analytic antipodal choice on the true geometry (the ceiling)",

@@ -125,3 +125,16 @@ def test_rotation_augmentation_moves_the_grasp_pixel_with_the_scene():
             assert angle == (4 + steps[i].item()) % 18
     assert moved[1, 0].item() == 223 - 120 and moved[1, 1].item() == 223 - 40  # 180 deg is exact
     assert torch.allclose(turned[0], depth[0], atol=1e-4)  # 0 steps: unchanged
+
+
+def test_bce_update_moves_the_executed_grasp_probability_towards_its_label():
+    replay = PrioritizedReplay(capacity=4, size=8)
+    replay.add(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), (1, 6, 2), reward=1.0)
+    replay.add(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), (4, 4, 5), reward=0.0)
+    dqn = DoubleDQN(TableNet(), DQNConfig(lr=0.1, lr_decay=1.0, batch=4, bf16=False, augment=False, loss="bce"))
+    for _ in range(80):
+        dqn.update(replay, tiny_tensors)
+    p = torch.sigmoid(dqn.online.q.detach())
+    assert p[2, 1, 6] > 0.9 and p[11, 1, 6] > 0.9  # success and its symmetric angle
+    assert p[5, 4, 4] < 0.1 and p[14, 4, 4] < 0.1  # failure
+    assert p[0, 0, 0] == pytest.approx(0.5)  # untouched grasps stay at the prior

@@ -35,11 +35,9 @@ def measure_latency(method_name: str, net: str = "lite", calls: int = 60, warmup
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
         if method is None:
-            config = None
-            if method_name == "fagl":
-                from fagl_bench.fagl import FaglConfig
+            from fagl_bench.bench.train import method_config
 
-                config = FaglConfig(net=net)
+            config = method_config(method_name, net) if spec.learned else None
             method = make_method(method_name, MethodContext(world=world), config)
         scenes, observations = [], []
         for name in SCENARIOS:

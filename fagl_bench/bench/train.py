@@ -120,15 +120,23 @@ class TrainResult:
     wall_s: float
 
 
-def build_method(config: TrainConfig, world: World | None = None):
-    from fagl_bench.fagl import FaglConfig
+def method_config(method: str, net: str = "lite", delta: float = 1.0, profile: str = "quick"):
+    """The hyperparameters of a learned method for a net, tolerance scale and training profile."""
+    decay = EPSILON_DECAY[profile]
+    if method == "fagl":
+        from fagl_bench.fagl import FaglConfig
 
-    options = {
-        "fagl": lambda: FaglConfig(net=config.net, delta=config.delta, epsilon_decay=EPSILON_DECAY[config.profile])
-    }
-    if config.method not in options:
-        raise FaglError(f"no training options for '{config.method}'")
-    return make_method(config.method, MethodContext(seed=config.seed, world=world), options[config.method]())
+        return FaglConfig(net=net, delta=delta, epsilon_decay=decay)
+    if method == "aspn":
+        from baselines.aspn import AspnConfig
+
+        return AspnConfig(net=net, delta=delta, epsilon_decay=decay)
+    raise FaglError(f"no training options for '{method}'")
+
+
+def build_method(config: TrainConfig, world: World | None = None):
+    options = method_config(config.method, config.net, config.delta, config.profile)
+    return make_method(config.method, MethodContext(seed=config.seed, world=world), options)
 
 
 def train(

@@ -35,6 +35,7 @@ class DQNConfig:
     per_beta: float = 0.4
     bf16: bool = True  # autocast on CPU for speed; weights stay float32
     augment: bool = True  # rotate each replayed sample by a random multiple of the angle step
+    loss: str = "mse"  # "mse" on the feedback (Eq. 7), or "bce" on binary labels (logits out)
 
 
 def double_dqn_target(
@@ -141,7 +142,14 @@ class DoubleDQN:
         q_exec = q[b, angles, rows, cols]
         q_opp = q[b, opposite(angles, q.shape[1]), rows, cols]
         w = torch.as_tensor(weights)
-        loss = (w * ((q_exec - y) ** 2 + (q_opp - y) ** 2) / 2).mean()
+        if cfg.loss == "bce":  # the net outputs logits of grasp success
+            bce = functional.binary_cross_entropy_with_logits
+            per_sample = (bce(q_exec, y, reduction="none") + bce(q_opp, y, reduction="none")) / 2
+            error = torch.sigmoid(q_exec) - y
+        else:
+            per_sample = ((q_exec - y) ** 2 + (q_opp - y) ** 2) / 2
+            error = q_exec - y
+        loss = (w * per_sample).mean()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
@@ -150,8 +158,7 @@ class DoubleDQN:
         self.updates += 1
         if self.updates % cfg.tau == 0:
             self.target.load_state_dict(self.online.state_dict())
-        td = (q_exec - y).detach().numpy()
-        replay.update(idx, td)
+        replay.update(idx, error.detach().numpy())
         return {"loss": float(loss.detach()), "q_exec": float(q_exec.detach().mean()), "lr": self.lr}
 
     def state_dict(self) -> dict:
