@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from fagl_bench import __version__
@@ -177,8 +177,6 @@ def evaluate(
 
 
 def _with_ids(attempt: Attempt, scene_seed: int, scene_attempt: int) -> Attempt:
-    from dataclasses import replace
-
     return replace(attempt, scene_seed=scene_seed, scene_attempt=scene_attempt)
 
 

@@ -167,12 +167,9 @@ def _user_set(path: Path, fit_gripper: bool) -> ObjectSet:
     return ObjectSet(path.name, tuple(kinds))
 
 
-def _cache_dir() -> Path:
-    return _process_cache_dir()
-
-
 @cache
-def _process_cache_dir() -> Path:
+def _cache_dir() -> Path:
+    """One temporary folder per process for the recentred copies of user meshes."""
     return Path(tempfile.mkdtemp(prefix="fagl-bench-meshes-"))
 
 
