@@ -9,19 +9,18 @@ every grasp with RSS, so O^+ and DEG exist for each of them.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
-from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
+from fagl_bench.learning.agent import AffordanceAgent
 from fagl_bench.learning.dqn import DoubleDQN, DQNConfig
 from fagl_bench.learning.ranet import NETS, RANet, to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
-from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
+from fagl_bench.methods import MethodContext
 from fagl_bench.quality import adg, adg_hat, feedback, tolerance
-from fagl_bench.types import Attempt, Grasp, Observation
+from fagl_bench.types import Attempt, Observation
 
 
 @dataclass(frozen=True)
@@ -38,12 +37,12 @@ class FaglConfig:
     dqn: DQNConfig = field(default_factory=DQNConfig)
 
 
-class FaglMethod:
+class FaglMethod(AffordanceAgent):
     name = "fagl"
 
     def __init__(self, context: MethodContext, config: FaglConfig | None = None):
-        self.context = context
-        self.config = config = config or FaglConfig()
+        config = config or FaglConfig()
+        super().__init__(context, config)
         if config.net not in NETS:
             raise ValueError(f"unknown net '{config.net}': choose {', '.join(NETS)}")
         torch.manual_seed(context.seed)
@@ -51,43 +50,16 @@ class FaglMethod:
         self.replay = PrioritizedReplay(
             config.dqn.buffer, context.workspace.pixels, config.dqn.per_alpha, config.dqn.per_beta
         )
-        self.rng = context.rng()
-        self.memory = RetryMemory(radius_px=6)
-        self.last_explored = False  # whether the last grasp was a random exploration grasp
-        self.grasps_seen = 0
         self.c = tolerance(3, config.delta, config.adg_steps)
 
     @staticmethod
     def build_net(config) -> torch.nn.Module:
         return RANet(NETS[config.net])
 
-    # --- acting ----------------------------------------------------------------------------
-
-    @property
-    def epsilon(self) -> float:
-        cfg = self.config
-        return max(cfg.epsilon_start * cfg.epsilon_decay**self.grasps_seen, cfg.epsilon_min)
-
     def affordance(self, obs: Observation) -> np.ndarray:
         """Q over (18, 224, 224) for one observation."""
         color, depth = to_tensors(obs.color[None], obs.depth[None])
         return self.dqn.q_values(color, depth)[0].numpy()
-
-    def act(self, obs: Observation, explore: bool = False) -> Grasp:
-        n = obs.depth.shape[0]
-        self.last_explored = explore and self.rng.random() < self.epsilon
-        if self.last_explored:
-            row, col, angle = int(self.rng.integers(n)), int(self.rng.integers(n)), int(self.rng.integers(N_ANGLES))
-        else:
-            q = self.affordance(obs)
-            if not explore:  # evaluation: do not repeat a grasp that just failed on this scene
-                self.memory.see(obs)
-                if self.memory.tried:
-                    q[:, self.memory.blocked(q.shape[1:])] = -np.inf
-            angle, row, col = np.unravel_index(int(np.argmax(q)), q.shape)
-            if not explore:
-                self.memory.remember(int(row), int(col))
-        return self.context.grasp_at(obs, int(row), int(col), int(angle))
 
     # --- learning ----------------------------------------------------------------------------
 
@@ -106,26 +78,9 @@ class FaglMethod:
             return {}
         return self.dqn.update(self.replay, to_tensors)
 
-    # --- checkpoints ---------------------------------------------------------------------------
+    def learner_state(self) -> dict:
+        return {"dqn": self.dqn.state_dict(), "replay": self.replay.state_dict()}
 
-    def state(self) -> dict:
-        return {
-            "dqn": self.dqn.state_dict(),
-            "replay": self.replay.state_dict(),
-            "grasps_seen": self.grasps_seen,
-            "rng": self.rng.bit_generator.state,
-        }
-
-    def restore(self, state: dict) -> None:
+    def restore_learner(self, state: dict) -> None:
         self.dqn.load_state_dict(state["dqn"])
         self.replay.load_state_dict(state["replay"])
-        self.grasps_seen = int(state["grasps_seen"])
-        self.rng.bit_generator.state = state["rng"]
-
-    def save(self, path: Path, meta: dict | None = None) -> None:
-        save_checkpoint(path, self.name, asdict(self.config), self.state(), meta or {})
-
-    def load(self, path: Path) -> dict:
-        checkpoint = load_checkpoint(path, self.name)
-        self.restore(checkpoint["state"])
-        return checkpoint["meta"]

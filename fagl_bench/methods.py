@@ -55,10 +55,11 @@ class MethodContext:
     def rng(self) -> np.random.Generator:
         return np.random.default_rng([self.seed, 0xFA61])
 
-    def grasp_at(self, obs: Observation, row: int, col: int, angle_index: int) -> Grasp:
+    def grasp_at(self, obs: Observation, row: int, col: int, angle_index: int, n_angles: int = N_ANGLES) -> Grasp:
+        """The grasp at a heightmap cell and angle index (of `n_angles` over 360 degrees)."""
         from fagl_bench.sim.rss import grasp_at_pixel
 
-        return grasp_at_pixel(obs.depth, row, col, angle_index, N_ANGLES, self.workspace, self.gripper)
+        return grasp_at_pixel(obs.depth, row, col, angle_index, n_angles, self.workspace, self.gripper)
 
 
 class RetryMemory:
@@ -135,11 +136,35 @@ REGISTRY: dict[str, MethodSpec] = {
             True,
         ),
         MethodSpec(
+            "vgl",
+            "baselines.vgl:VglMethod",
+            "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD",
+            "RGB-D",
+            "binary (success)",
+            True,
+        ),
+        MethodSpec(
+            "ain",
+            "baselines.ain:AinMethod",
+            "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels",
+            "RGB",
+            "binary, corrective relabelling",
+            True,
+        ),
+        MethodSpec(
             "aspn",
             "baselines.aspn:AspnMethod",
             "ASPN-style: one pass from RGB to an affordance over (position, angle)",
             "RGB",
             "binary (success)",
+            True,
+        ),
+        MethodSpec(
+            "fcgqcnn",
+            "baselines.fcgqcnn:FcGqcnnMethod",
+            "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4",
+            "depth",
+            "analytic antipodal labels",
             True,
         ),
         MethodSpec(

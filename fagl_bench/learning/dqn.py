@@ -19,6 +19,7 @@ from torch import nn
 from torch.nn import functional
 
 from fagl_bench.learning.replay import PrioritizedReplay
+from fagl_bench.learning.rotations import rotate, rotate_pixel
 
 
 @dataclass(frozen=True)
@@ -61,22 +62,13 @@ def rotate_samples(
     grasp pixel moves with the scene and its angle channel shifts by `steps`: the same grasp on
     the same parts, seen turned. Samples whose grasp pixel would leave the image stay as they are.
     """
-    b, _, h, w = color.shape
+    h = color.shape[-1]
     theta = steps.float() * (2 * torch.pi / n_angles)
-    cos, sin = torch.cos(theta), torch.sin(theta)
-    c_row, c_col = (h - 1) / 2, (w - 1) / 2
-    rows, cols, angles = action[:, 0].float() - c_row, action[:, 1].float() - c_col, action[:, 2]
-    new_col = torch.round(c_col + cols * cos + rows * sin).long()
-    new_row = torch.round(c_row - cols * sin + rows * cos).long()
-    inside = (new_row >= 0) & (new_row < h) & (new_col >= 0) & (new_col < w)
-    cos, sin = torch.where(inside, cos, 1.0), torch.where(inside, sin, 0.0)
-    # output cell (u', v') samples the input at R(theta) (u', v') in normalised coordinates
-    affine = torch.stack(
-        [torch.stack([cos, -sin, torch.zeros_like(cos)], 1), torch.stack([sin, cos, torch.zeros_like(cos)], 1)], 1
-    )
-    grid = functional.affine_grid(affine, [b, 1, h, w], align_corners=False)
-    color = functional.grid_sample(color, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
-    depth = functional.grid_sample(depth, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+    rows, cols, angles = action[:, 0], action[:, 1], action[:, 2]
+    new_row, new_col = (torch.round(t).long() for t in rotate_pixel(rows.float(), cols.float(), theta, h))
+    inside = (new_row >= 0) & (new_row < h) & (new_col >= 0) & (new_col < h)
+    theta = torch.where(inside, theta, 0.0)
+    color, depth = rotate(color, theta), rotate(depth, theta)
     moved = torch.stack(
         [
             torch.where(inside, new_row, action[:, 0]),

@@ -1,0 +1,84 @@
+"""What every learned method shares: epsilon-greedy acting on an affordance, and checkpoints.
+
+A learned method scores grasps as an affordance array (angle channels first, then rows and
+columns of the heightmap), acts greedily on it at evaluation time (skipping cells it already
+tried on a visibly unchanged scene), and while training takes a uniform random grasp anywhere in
+the workspace with probability epsilon = max(start * decay^t, min). Its checkpoint holds its
+config, its learner state and the position of its random stream, so a resumed run continues
+exactly. Subclasses provide `affordance`, `record`, `update`, `learner_state` and
+`restore_learner`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
+from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
+from fagl_bench.types import Grasp, Observation
+
+
+class AffordanceAgent:
+    name = "agent"
+    n_angles = N_ANGLES  # angle channels over 360 degrees
+
+    def __init__(self, context: MethodContext, config):
+        self.context = context
+        self.config = config
+        self.rng = context.rng()
+        self.memory = RetryMemory(radius_px=6)
+        self.last_explored = False  # whether the last grasp was a random exploration grasp
+        self.grasps_seen = 0
+
+    @property
+    def epsilon(self) -> float:
+        cfg = self.config
+        return max(cfg.epsilon_start * cfg.epsilon_decay**self.grasps_seen, cfg.epsilon_min)
+
+    def affordance(self, obs: Observation) -> np.ndarray:
+        """Scores over (n_angles, H, W) for one observation; higher is better."""
+        raise NotImplementedError
+
+    def act(self, obs: Observation, explore: bool = False) -> Grasp:
+        n = obs.depth.shape[0]
+        self.last_explored = explore and self.rng.random() < self.epsilon
+        if self.last_explored:
+            row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
+            angle = int(self.rng.integers(self.n_angles))
+        else:
+            q = self.affordance(obs)
+            if not explore:  # evaluation: do not repeat a grasp that just failed on this scene
+                self.memory.see(obs)
+                if self.memory.tried:
+                    q[:, self.memory.blocked(q.shape[1:])] = -np.inf
+            angle, row, col = (int(i) for i in np.unravel_index(int(np.argmax(q)), q.shape))
+            if not explore:
+                self.memory.remember(row, col)
+        return self.context.grasp_at(obs, row, col, angle, self.n_angles)
+
+    # --- checkpoints ---------------------------------------------------------------------------
+
+    def learner_state(self) -> dict:
+        raise NotImplementedError
+
+    def restore_learner(self, state: dict) -> None:
+        raise NotImplementedError
+
+    def state(self) -> dict:
+        return {**self.learner_state(), "grasps_seen": self.grasps_seen, "rng": self.rng.bit_generator.state}
+
+    def restore(self, state: dict) -> None:
+        self.restore_learner(state)
+        self.grasps_seen = int(state["grasps_seen"])
+        self.rng.bit_generator.state = state["rng"]
+
+    def save(self, path: Path, meta: dict | None = None) -> None:
+        save_checkpoint(path, self.name, asdict(self.config), self.state(), meta or {})
+
+    def load(self, path: Path) -> dict:
+        checkpoint = load_checkpoint(path, self.name)
+        self.restore(checkpoint["state"])
+        return checkpoint["meta"]
