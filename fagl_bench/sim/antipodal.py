@@ -98,3 +98,15 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
     a = a / (np.linalg.norm(a) + 1e-12)
     b = b / (np.linalg.norm(b) + 1e-12)
     return float(np.degrees(np.arccos(np.clip(np.dot(a, b), -1.0, 1.0))))
+
+
+class AnalyticLabeller:
+    """All that a method trained on analytic labels may ask of the simulator, and only while
+    training: is this grasp antipodal (same part on both jaws, normals in the mu cone, fits the
+    opening) with both fingers reaching down collision-free? The method never sees the world."""
+
+    def __init__(self, world, gripper: GripperConfig | None = None, mu: float = 0.5):
+        self._world, self._gripper, self.mu = world, gripper or GripperConfig(), mu
+
+    def __call__(self, grasp: Grasp) -> bool:
+        return check_grasp(self._world, grasp, self._gripper, self.mu).antipodal
