@@ -8,8 +8,12 @@ is not public; assumed here:
 - the encoder is a dilated ResNet (output stride 8) on the color heightmap only (no depth),
   followed by the same fusion-and-decoder head as RA-Net, 18 angle channels, 8x upsample;
   `lite` / `paper` backbones as for FAGL (ResNet-18 at quarter width / ResNet-50);
-- labels are binary: 1 for a successful grasp, 0 otherwise (no ADG), with a binary
-  cross-entropy on the executed pixel and angle (and its symmetric angle);
+- labels are binary: 1 for a successful grasp, 0 otherwise (no ADG), regressed with the same
+  squared error on the executed pixel and angle (and its symmetric angle) as FAGL's, so the two
+  differ in their input and their feedback only. A binary cross-entropy on logits (`loss="bce"`)
+  is available but learned worse on the quick budget (single / seen GSR 0.33 against 0.57 with
+  the squared error): failures push down the logits of the grasps tried, while every untried
+  grasp stays at p = 0.5, so the argmax keeps choosing untried, mostly empty cells;
 - training shares FAGL's harness so the comparison isolates the method: the same budget and
   stages, epsilon-greedy exploration, prioritized replay, rotation augmentation, RSS execution
   (DEG is measured for the tables but never enters ASPN's labels).
@@ -57,7 +61,7 @@ class AffordanceSpaceNet(nn.Module):
 
 @dataclass(frozen=True)
 class AspnConfig(FaglConfig):
-    dqn: DQNConfig = field(default_factory=lambda: DQNConfig(loss="bce"))
+    dqn: DQNConfig = field(default_factory=lambda: DQNConfig(loss="mse"))
 
 
 class AspnMethod(FaglMethod):

@@ -19,7 +19,7 @@ def test_one_forward_pass_scores_every_angle_from_color_alone():
 
 def test_aspn_labels_are_binary_and_it_acts_by_argmax():
     method = make_method("aspn", MethodContext(seed=2), method_config("aspn"))
-    assert isinstance(method, AspnMethod) and method.dqn.config.loss == "bce"
+    assert isinstance(method, AspnMethod) and method.dqn.config.loss == "mse"
 
     def attempt(g, p):
         return Attempt(

@@ -13,9 +13,10 @@ without repeating or losing samples.
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import pandas as pd
@@ -24,6 +25,7 @@ from fagl_bench.bench.store import ResultStore
 from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import MethodContext, make_method, method_spec
+from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
@@ -77,6 +79,8 @@ class TrainConfig:
             raise FaglError(f"--grasps must be a positive number, got {self.grasps}")
         if not self.delta > 0:
             raise FaglError(f"--delta must be a positive number, got {self.delta}")
+        if self.delta != 1.0 and self.method != "fagl":
+            raise FaglError(f"--delta scales FAGL's destruction tolerance; '{self.method}' has none")
         if self.net not in ("lite", "paper"):
             raise FaglError(f"unknown --net '{self.net}': choose lite or paper")
         if self.seed < 0:
@@ -120,18 +124,28 @@ class TrainResult:
     wall_s: float
 
 
+CONFIGS = {
+    "fagl": "fagl_bench.fagl:FaglConfig",
+    "vgl": "baselines.vgl:VglConfig",
+    "ain": "baselines.ain:AinConfig",
+    "aspn": "baselines.aspn:AspnConfig",
+    "fcgqcnn": "baselines.fcgqcnn:FcGqcnnConfig",
+}
+
+
 def method_config(method: str, net: str = "lite", delta: float = 1.0, profile: str = "quick"):
     """The hyperparameters of a learned method for a net, tolerance scale and training profile."""
-    decay = EPSILON_DECAY[profile]
-    if method == "fagl":
-        from fagl_bench.fagl import FaglConfig
-
-        return FaglConfig(net=net, delta=delta, epsilon_decay=decay)
-    if method == "aspn":
-        from baselines.aspn import AspnConfig
-
-        return AspnConfig(net=net, delta=delta, epsilon_decay=decay)
-    raise FaglError(f"no training options for '{method}'")
+    if method not in CONFIGS:
+        raise FaglError(f"no training options for '{method}'")
+    module, attr = CONFIGS[method].split(":")
+    cls = getattr(importlib.import_module(module), attr)
+    names = {f.name for f in fields(cls)}
+    options = {"net": net}
+    if "delta" in names:  # only ADG-labelled methods have a destruction tolerance
+        options["delta"] = delta
+    if cls().epsilon_decay < 1.0:  # methods that explore follow the profile's schedule
+        options["epsilon_decay"] = EPSILON_DECAY[profile]
+    return cls(**options)
 
 
 def build_method(config: TrainConfig, world: World | None = None):
@@ -167,6 +181,9 @@ def train(
         resumed_from = done
         camera = Camera(world.config.camera)
         executor = RestorativeExecutor(world, camera)
+        labeller = (
+            AnalyticLabeller(world, method.context.gripper) if getattr(method, "wants_analytic_labels", False) else None
+        )
         offset = 0
         for stage_index, stage in enumerate(config.stages):
             stage_end = offset + stage.grasps
@@ -186,6 +203,8 @@ def train(
                     executor.attach()
                     maps, failures = executor.observe(), 0
                 obs = executor.observation(maps)
+                if labeller is not None:  # analytic labels of sampled grasps, before this grasp moves anything
+                    method.label_candidates(obs, labeller)
                 grasp = method.act(obs, explore=True)
                 outcome = executor.execute(grasp, maps)
                 attempt = outcome.attempt

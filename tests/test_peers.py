@@ -1,0 +1,210 @@
+"""The defining mechanism of each peer (VGL, AIN-style, FC-GQ-CNN-style) and its harness wiring."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from baselines.ain import BACKGROUND, GRASPABLE, IGNORE, UNGRASPABLE, AinMethod, line_targets
+from baselines.fcgqcnn import CROP_PX, GQCNN, depth_bins
+from baselines.vgl import VGL_NETS, VglMethod, VglNet
+from fagl_bench.bench.train import TrainConfig, load_trained, method_config, train
+from fagl_bench.errors import FaglError
+from fagl_bench.learning.rotations import crop, rotate_pixel
+from fagl_bench.methods import REGISTRY, MethodContext, make_method
+from fagl_bench.sim.antipodal import AnalyticLabeller
+from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
+
+
+def attempt(g: bool, pixel=(100, 120, 3)) -> Attempt:
+    return Attempt(
+        Grasp(0, 0, 0, 0, pixel=pixel), g, "success" if g else "no_contact", 0.0, 0.1, "union",
+        0.9, 0, 0, Disturbance(), None, g, 0, 0, 0, 0,
+    )  # fmt: skip
+
+
+def scene_obs(row=60, col=150, size=40, height=0.03) -> Observation:
+    color = np.full((224, 224, 3), 30, np.uint8)
+    depth = np.zeros((224, 224), np.float32)
+    color[row - size // 2 : row + size // 2, col - size // 2 : col + size // 2] = 160
+    depth[row - size // 2 : row + size // 2, col - size // 2 : col + size // 2] = height
+    return Observation(color, depth)
+
+
+# --- VGL -------------------------------------------------------------------------------------
+
+
+class _Pick(nn.Module):
+    """Stands in for a trunk: stride-16 average of one input channel (so the test sees the pipeline)."""
+
+    def __init__(self, channel: int, stride: int):
+        super().__init__()
+        self.channel, self.pool = channel, nn.AvgPool2d(stride)
+
+    def forward(self, x):
+        return self.pool(x[:, self.channel : self.channel + 1])
+
+
+@pytest.mark.parametrize("net", ["lite", "paper"])
+def test_vgl_rotation_round_trip_maps_a_pixel_back_to_where_it_came_from(net):
+    model = VglNet(VGL_NETS[net]).eval()
+    stride = model.config.output_stride
+    model.color_trunk, model.depth_trunk = _Pick(0, stride), _Pick(0, stride)  # both: the depth channel
+    model.head = nn.Identity()
+    obs = scene_obs()
+    color = torch.zeros(16, 3, 224, 224)
+    depth = torch.as_tensor(obs.depth)[None, None].expand(16, -1, -1, -1)
+    phi = torch.arange(16) * (2 * math.pi / 16)
+    with torch.no_grad():
+        out = model(color, depth, phi)
+    assert out.shape == (16, 2, 224, 224)
+    for k in range(16):
+        row, col = np.unravel_index(int(out[k, 1].argmax()), (224, 224))
+        assert np.hypot(row - 60, col - 150) <= 12, k  # the bump at (60, 150) comes back to (60, 150)
+
+
+def test_vgl_scores_16_rotations_and_trains_the_executed_and_symmetric_rotation():
+    method = make_method("vgl", MethodContext(seed=1), method_config("vgl"))
+    assert isinstance(method, VglMethod) and method.n_angles == 16
+    obs = scene_obs()
+    q = method.affordance(obs)
+    assert q.shape == (16, 224, 224)
+    grasp = method.act(obs)
+    assert grasp.phi == pytest.approx(2 * math.pi * grasp.pixel[2] / 16)
+    assert method.label(attempt(True)) == 1.0 and method.label(attempt(False)) == 0.0  # no ADG
+    for g in (True, False, False, True):
+        method.record(attempt(g, (60, 150, 3)), obs, obs)
+    idx = method.replay_indices()
+    newest = 3
+    assert idx[0] == newest and all(method.replay.reward[i] == 0.0 for i in idx[1:])  # the opposite label
+    before = method.affordance(obs)
+    for _ in range(3):
+        stats = method.update()
+    after = method.affordance(obs)
+    assert np.isfinite(stats["loss"])
+    change = np.abs(after - before)[:, 40:80, 130:170].mean(axis=(1, 2))
+    assert change[3] > 0 and change[11] > 0  # executed rotation and its symmetric one were trained
+
+
+# --- AIN -------------------------------------------------------------------------------------
+
+
+def test_ain_corrective_relabelling_stores_the_post_release_image_with_the_executed_pose():
+    method = make_method("ain", MethodContext(seed=3), method_config("ain"))
+    assert isinstance(method, AinMethod)
+    before, after = scene_obs(60, 150), scene_obs(62, 146)  # the part turned into the jaws and was put back
+    method.record(attempt(True, (60, 150, 5)), before, after)
+    method.record(attempt(False, (60, 150, 5)), before, after)
+    assert np.array_equal(method.replay.color[0], after.color)  # success: labelled on the new image
+    assert tuple(method.replay.action[0]) == (60, 150, 5) and method.replay.reward[0] == 1.0
+    assert np.array_equal(method.replay.color[1], before.color)  # failure: on the image it was chosen from
+    assert method.replay.reward[1] == 0.0
+
+
+def test_ain_targets_are_the_turned_grasp_line_and_the_background():
+    obs = scene_obs(60, 150)
+    color = torch.as_tensor(obs.color).permute(2, 0, 1)[None].float() / 255
+    phi = torch.tensor([math.radians(45.0)])
+    images, target = line_targets(color, torch.tensor([60]), torch.tensor([150]), phi, torch.tensor([1]), 4)
+    side = images.shape[-1]
+    r, c = (int(round(float(v))) for v in rotate_pixel(torch.tensor(60.0 + 48), torch.tensor(150.0 + 48), -phi, side))
+    assert side == 320
+    assert (target[0, r, c - 4 : c + 5] == GRASPABLE).all()  # the grasp line, horizontal in the turned image
+    assert (target[0] == GRASPABLE).sum() == 9 and not (target[0] == UNGRASPABLE).any()
+    assert (target[0] == BACKGROUND).float().mean() > 0.9  # the tray and the padding
+    assert (target[0] == IGNORE).sum() > 1000  # the part's other pixels carry no label
+
+
+def test_ain_scores_16_turned_images_as_probabilities():
+    method = make_method("ain", MethodContext(seed=3), method_config("ain"))
+    q = method.affordance(scene_obs())
+    assert q.shape == (16, 224, 224) and q.min() >= 0.0 and q.max() <= 1.0
+    method.record(attempt(True, (60, 150, 5)), scene_obs(), scene_obs())
+    assert np.isfinite(method.update()["loss"])
+
+
+# --- FC-GQ-CNN -------------------------------------------------------------------------------
+
+
+def test_fcgqcnn_analytic_labels_accept_the_short_side_and_reject_the_long_side(world):
+    from fagl_bench.sim.bullet import p
+    from fagl_bench.sim.objects import load_object_set
+
+    c = world.client
+    half = [0.05, 0.015, 0.015]  # a 100 mm x 30 mm bar: wider than the 85 mm jaws along X
+    body = c.createMultiBody(0.1, c.createCollisionShape(p.GEOM_BOX, halfExtents=half), -1, [0, 0, 0.015])
+    world.parts[body] = load_object_set("blocks").kinds[0]
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    labeller = AnalyticLabeller(world)
+    row, col = method.context.workspace.pixel_of(0.0, 0.0)
+    across_short = method.grasp(int(row), int(col), 8, 0.008)  # bin 8 of 16 over 180 deg: 90 deg
+    across_long = method.grasp(int(row), int(col), 0, 0.008)
+    assert across_short.phi == pytest.approx(math.pi / 2)
+    assert labeller(across_short) and not labeller(across_long)
+    assert not labeller(method.grasp(int(row), int(col), 8, 0.045))  # above the bar: nothing between the jaws
+
+
+def test_fcgqcnn_depth_bins_share_the_first_layer_exactly():
+    net = GQCNN().eval()
+    heights = torch.rand(1, 1, CROP_PX + 8, CROP_PX + 8) * 0.03
+    depths = torch.tensor([0.002, 0.01, 0.02])
+    with torch.no_grad():
+        shared = net.forward_depths(heights, depths)
+        direct = torch.cat([net(heights - z) for z in depths], 1)
+    assert shared.shape == (1, 3, 3, 3)  # stride 4: 8 more pixels, 2 more cells
+    assert torch.allclose(shared, direct, atol=1e-5)
+
+
+def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
+    """A candidate's training crop scores the same as the fully convolutional cell at that grasp."""
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    obs = scene_obs(112, 100, size=30, height=0.025)
+    a, phi = 4, math.pi * 4 / 16
+    depths = depth_bins(obs.depth, 0.002)
+    logits, cells, _ = method.quality(obs)
+    i, j = 20, 28  # a grid cell and the heightmap pixel it stands for
+    row, col = cells[a, i, j]
+    heights = torch.as_tensor(obs.depth)[None, None]
+    window = crop(heights, torch.tensor([float(row)]), torch.tensor([float(col)]), torch.tensor([-phi]), CROP_PX)
+    with torch.no_grad():
+        direct = method.net(window - float(depths[5])).item()
+    assert direct == pytest.approx(float(logits[a, 5, i, j]), abs=0.05 * (1 + abs(direct)))
+    assert tuple(cells.shape) == (16, 56, 56, 2)  # 16 angle bins over 180 deg, stride 4 over 224 px
+
+
+def test_fcgqcnn_learns_from_labelled_candidates_only():
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    obs = scene_obs()
+    positive = method.label_candidates(obs, lambda g: g.pixel[0] < 112)  # a stand-in labeller
+    assert 0 < positive < 1 and len(method) == method.config.candidates_per_grasp
+    method.record(attempt(True), obs, obs)
+    assert len(method) == method.config.candidates_per_grasp  # executed outcomes are not labels
+    method.label_candidates(obs, lambda g: g.pixel[0] < 112)
+    assert np.isfinite(method.update()["loss"])
+    grasp = method.act(obs)
+    assert 0.002 <= grasp.z <= 0.03 and 0 <= grasp.phi < math.pi
+
+
+# --- every learned method through the same harness -------------------------------------------
+
+
+def test_methods_are_all_registered_with_inputs_and_feedback():
+    assert list(REGISTRY) == ["random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"]
+    assert REGISTRY["vgl"].inputs == "RGB-D" and REGISTRY["ain"].inputs == "RGB"
+    assert REGISTRY["fcgqcnn"].inputs == "depth" and "analytic" in REGISTRY["fcgqcnn"].feedback
+    with pytest.raises(FaglError, match="destruction tolerance"):
+        TrainConfig("vgl", "smoke", delta=0.5).validate()
+
+
+@pytest.mark.parametrize("name", ["vgl", "ain", "fcgqcnn"])
+def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, name):
+    config = TrainConfig(name, "smoke", stage="blocks", grasps=3, checkpoint_every=2)
+    result = train(config, tmp_path)
+    assert result.grasps == 3 and result.checkpoint.name == "final.pt"
+    assert len(result.log) == 3 and set(result.log["stage"]) == {"blocks"}
+    method = load_trained(tmp_path, config)
+    assert method.grasps_seen == 3
+    grasp = method.act(scene_obs())
+    assert grasp.pixel is not None and 0 <= grasp.pixel[0] < 224
