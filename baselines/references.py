@@ -28,6 +28,10 @@ class _Reference:
         self.context = context
         self.rng = context.rng()
 
+    def begin_scene(self, scene_seed: int) -> None:
+        """A scene's choices depend on the scene alone (so scenes can be replayed, or played apart)."""
+        self.rng = np.random.default_rng([self.context.seed, scene_seed, 0xFA61])
+
     def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
         """References keep no samples."""
 
@@ -70,6 +74,10 @@ class OracleMethod(_Reference):
     def __init__(self, context: MethodContext):
         super().__init__(context)
         self.memory = RetryMemory(radius_px=0)  # the exact cells it tried on an unchanged scene
+
+    def begin_scene(self, scene_seed: int) -> None:
+        super().begin_scene(scene_seed)
+        self.memory = RetryMemory(radius_px=0)
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         world = self.context.world

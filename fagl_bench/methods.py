@@ -42,6 +42,9 @@ class Method(Protocol):
 
     def load(self, path: Path) -> None: ...
 
+    # optional: `begin_scene(scene_seed)` is called before each evaluation scene, so a method can
+    # make its choices on a scene depend on that scene alone (reseed, clear per-scene memory)
+
 
 @dataclass
 class MethodContext:

@@ -127,60 +127,106 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: floa
     }
 
 
+class SceneRunner:
+    """Plays scenes of one evaluation configuration in one world: the unit of work of the protocol.
+
+    A scene is rebuilt from its file and played from scratch, and the method is told a new scene
+    began (`begin_scene`: random streams reseeded from the scene, retry memory cleared), so a
+    scene's rows depend only on (configuration, scene seed). That is what lets an interrupted run
+    resume at a scene boundary and lets scenes be played by several processes with the same rows.
+    """
+
+    def __init__(self, config: EvalConfig, method: Method | None = None, world: World | None = None):
+        config.validate()
+        self.config = config
+        self.scenario = load_scenario(config.scenario)
+        self.objects = load_object_set(config.objects, fit_gripper=config.fit_gripper)
+        self._own_world = world is None
+        self.world = world or World(DEFAULT_WORLD)
+        self.camera = Camera(self.world.config.camera)
+        self.executor = RestorativeExecutor(
+            self.world, self.camera, feedback_config=FeedbackConfig(), deg_norm=config.deg_norm
+        )
+        self.method = method or make_method(config.method, MethodContext(seed=config.seed, world=self.world))
+
+    def play(
+        self, scene_seed: int, cap: int, first_index: int = 0, on_attempt: Callable[[dict], None] | None = None
+    ) -> list[dict]:
+        """Grasp until the scene is empty, N grasps in a row fail, or `cap` attempts are counted."""
+        config, world, executor = self.config, self.world, self.executor
+        load_or_generate(world, self.camera, self.scenario, self.objects, scene_seed)
+        begin = getattr(self.method, "begin_scene", None)
+        if begin is not None:
+            begin(scene_seed)
+        executor.attach()
+        maps = executor.observe()
+        rows: list[dict] = []
+        failures = 0
+        while world.parts_in_workspace() and failures < config.max_failures_in_a_row and len(rows) < cap:
+            obs = executor.observation(maps)
+            start = time.perf_counter()
+            grasp = self.method.act(obs, explore=False)
+            decide_s = time.perf_counter() - start
+            outcome = executor.execute(grasp, maps)
+            attempt = _with_ids(outcome.attempt, scene_seed, len(rows))
+            row = attempt_row(config, first_index + len(rows), attempt, decide_s)
+            rows.append(row)
+            if on_attempt:
+                on_attempt(row)
+            failures = 0 if attempt.g else failures + 1
+            maps = outcome.next
+        return rows
+
+    def close(self) -> None:
+        if self._own_world:
+            self.world.close()
+
+
 def evaluate(
     config: EvalConfig,
     method: Method | None = None,
     world: World | None = None,
     on_attempt: Callable[[dict], None] | None = None,
+    on_scene: Callable[[int, list[dict]], None] | None = None,
+    done: list[dict] | None = None,
 ) -> list[dict]:
-    """Run the protocol and return the rows (also passed one by one to `on_attempt`)."""
-    config.validate()
-    scenario = load_scenario(config.scenario)
-    objects = load_object_set(config.objects, fit_gripper=config.fit_gripper)
-    own_world = world is None
-    world = world or World(DEFAULT_WORLD)
+    """Run the protocol in this process and return the rows (also passed one by one to `on_attempt`).
+
+    `done` holds the rows of scenes an interrupted run finished; those scenes are not played again.
+    `on_scene(seed, rows)` is called after every finished scene with all rows so far.
+    """
+    runner = SceneRunner(config, method, world)
+    rows = list(done or [])
+    finished = {int(r["scene_seed"]) for r in rows}
     try:
-        camera = Camera(world.config.camera)
-        executor = RestorativeExecutor(world, camera, feedback_config=FeedbackConfig(), deg_norm=config.deg_norm)
-        if method is None:
-            method = make_method(config.method, MethodContext(seed=config.seed, world=world))
-        rows: list[dict] = []
         empty_scenes = 0
-        for scene_seed in _scene_seeds(scenario, config.seed):
-            load_or_generate(world, camera, scenario, objects, scene_seed)
-            empty_scenes = 0 if world.parts_in_workspace() else empty_scenes + 1
-            if empty_scenes > 20:
-                raise FaglError(f"scenario '{scenario.name}' keeps producing empty scenes")
-            executor.attach()
-            maps = executor.observe()
-            failures, scene_attempt = 0, 0
-            while world.parts_in_workspace() and failures < config.max_failures_in_a_row:
-                obs = executor.observation(maps)
-                start = time.perf_counter()
-                grasp = method.act(obs, explore=False)
-                decide_s = time.perf_counter() - start
-                outcome = executor.execute(grasp, maps)
-                attempt = _with_ids(outcome.attempt, scene_seed, scene_attempt)
-                row = attempt_row(config, len(rows), attempt, decide_s)
-                rows.append(row)
-                if on_attempt:
-                    on_attempt(row)
-                if len(rows) >= config.attempts:
-                    return rows
-                failures = 0 if attempt.g else failures + 1
-                scene_attempt += 1
-                maps = outcome.next
+        for scene_seed in scene_seeds(runner.scenario, config.seed):
+            if len(rows) >= config.attempts:
+                break
+            if scene_seed in finished:
+                continue
+            scene = runner.play(scene_seed, config.attempts - len(rows), len(rows), on_attempt)
+            empty_scenes = _check_empty(scene, empty_scenes, config)
+            rows += scene
+            if on_scene:
+                on_scene(scene_seed, rows)
         return rows
     finally:
-        if own_world:
-            world.close()
+        runner.close()
+
+
+def _check_empty(scene: list[dict], empty_scenes: int, config: EvalConfig) -> int:
+    empty_scenes = 0 if scene else empty_scenes + 1
+    if empty_scenes > 20:
+        raise FaglError(f"scenario '{config.scenario}' keeps producing empty scenes")
+    return empty_scenes
 
 
 def _with_ids(attempt: Attempt, scene_seed: int, scene_attempt: int) -> Attempt:
     return replace(attempt, scene_seed=scene_seed, scene_attempt=scene_attempt)
 
 
-def _scene_seeds(scenario, seed_set: int):
+def scene_seeds(scenario, seed_set: int):
     """The committed evaluation scenes first, then further test seeds of the same set if needed."""
     seeds = eval_seeds(scenario, seed_set)
     yield from seeds
@@ -190,7 +236,7 @@ def _scene_seeds(scenario, seed_set: int):
         extra += 1
 
 
-def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool) -> dict:
+def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool, scenes_done: list[int] = ()) -> dict:
     from importlib.metadata import version
 
     return {
@@ -200,6 +246,7 @@ def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool) -> di
         "run_id": config.run_id,
         "attempts_done": rows,
         "complete": complete,
+        "scenes_done": list(scenes_done),
         "wall_s": round(wall_s, 3),
         "physics": DEFAULT_WORLD.physics.as_dict(),
         "feedback": asdict(FeedbackConfig()),

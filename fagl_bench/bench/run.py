@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
 
 from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
+from fagl_bench.errors import FaglError
 
 
 @dataclass(frozen=True)
@@ -28,14 +30,31 @@ def run_benchmark(
     force: bool = False,
     on_attempt: Callable[[dict], None] | None = None,
     on_train_grasp: Callable[[dict], None] | None = None,
+    workers: int = 1,
+    ray_address: str | None = None,
 ) -> RunResult:
+    """Evaluate (training a learned method first if it has no checkpoint) and store the rows.
+
+    A complete run with the same configuration is not run again (unless `force`); an interrupted
+    one resumes after the last scene it finished, so it ends with exactly the planned attempts,
+    none repeated and none lost. A stored run of the same id with other settings is refused.
+    """
     config.validate()
+    if workers < 1:
+        raise FaglError(f"--workers must be at least 1, got {workers}")
     store = ResultStore.open(results)
     run_id = config.run_id
     previous = store.manifest(run_id)
-    if previous and previous.get("complete") and not force:
-        return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
-    rows: list[dict] = []
+    done: list[dict] = []
+    if previous and not force:
+        stored = previous.get("config", {})
+        wanted = json.loads(json.dumps(asdict(config)))
+        if stored != wanted:
+            changed = ", ".join(f"{k}={stored.get(k)!r}" for k in wanted if stored.get(k) != wanted[k])
+            raise FaglError(f"run {run_id} is stored with {changed}; use --force to replace it")
+        if previous.get("complete"):
+            return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
+        done = _finished_scenes(store, run_id, previous)
     start = time.perf_counter()
     method = None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
@@ -44,8 +63,12 @@ def run_benchmark(
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
             train(train_config, results, on_grasp=on_train_grasp)
-        method = load_trained(results, train_config)
-    store.write_manifest(run_id, manifest(config, 0.0, 0, complete=False))
+        if workers == 1 and not ray_address:
+            method = load_trained(results, train_config)
+    scenes_done = sorted({int(r["scene_seed"]) for r in done})
+    store.write_rows(run_id, done)
+    store.write_manifest(run_id, manifest(config, 0.0, len(done), complete=False, scenes_done=scenes_done))
+    rows: list[dict] = list(done)
 
     def keep(row: dict) -> None:
         rows.append(row)
@@ -53,7 +76,28 @@ def run_benchmark(
         if on_attempt:
             on_attempt(row)
 
-    evaluate(config, method=method, on_attempt=keep)
+    def scene_finished(scene_seed: int, _rows: list[dict]) -> None:
+        scenes_done.append(scene_seed)
+        wall = time.perf_counter() - start
+        store.write_manifest(run_id, manifest(config, wall, len(rows), complete=False, scenes_done=scenes_done))
+
+    if workers == 1 and not ray_address:
+        evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done)
+    else:
+        from fagl_bench.bench.pool import evaluate_parallel
+
+        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done)
     wall = time.perf_counter() - start
-    store.write_manifest(run_id, manifest(config, wall, len(rows), complete=True))
+    store.write_manifest(run_id, manifest(config, wall, len(rows), complete=True, scenes_done=scenes_done))
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
+
+
+def _finished_scenes(store: ResultStore, run_id: str, previous: dict) -> list[dict]:
+    """The stored rows of the scenes an interrupted run finished (the partial scene is played again)."""
+    finished = set(previous.get("scenes_done", []))
+    path = store.run_dir(run_id) / "attempts.parquet"
+    if not finished or not path.exists():
+        return []
+    rows = store.read_rows(run_id)
+    rows = rows[rows["scene_seed"].isin(finished)].sort_values("attempt")
+    return rows.to_dict("records")

@@ -42,6 +42,10 @@ class AffordanceAgent:
         """Scores over (n_angles, H, W) for one observation; higher is better."""
         raise NotImplementedError
 
+    def begin_scene(self, scene_seed: int) -> None:
+        """Evaluation of a new scene: forget the grasps tried on the last one (acting is greedy)."""
+        self.memory = RetryMemory(radius_px=self.memory.radius)
+
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         n = obs.depth.shape[0]
         self.last_explored = explore and self.rng.random() < self.epsilon

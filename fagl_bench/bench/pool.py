@@ -1,0 +1,135 @@
+"""Scenes played by several workers: local processes (`--workers N`) or Ray tasks (`--ray ADDRESS`).
+
+Each worker holds one world (one physics client) and one copy of the method, built once, and
+plays whole scenes (`SceneRunner.play`). Scenes are handed out in seed order and their rows are
+taken back in that order, then cut at the planned attempt count, so the rows are those of the
+serial run: a scene's rows depend only on (configuration, scene seed). A few scenes past the
+last one needed may be played and thrown away.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import asdict
+from pathlib import Path
+
+from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, _check_empty, scene_seeds
+from fagl_bench.errors import FaglError
+
+_RUNNER: SceneRunner | None = None
+
+
+def _build_runner(config: dict, results: str | None, threads: int) -> SceneRunner:
+    import torch
+
+    torch.set_num_threads(threads)
+    eval_config = EvalConfig(**config)
+    method = None
+    if eval_config.learned:
+        from fagl_bench.bench.train import load_trained
+
+        method = load_trained(Path(results), eval_config.train_config())
+    return SceneRunner(eval_config, method)
+
+
+def _init_worker(config: dict, results: str | None, threads: int) -> None:
+    global _RUNNER
+    _RUNNER = _build_runner(config, results, threads)
+
+
+def _play(scene_seed: int, cap: int) -> tuple[int, list[dict]]:
+    return scene_seed, _RUNNER.play(scene_seed, cap)
+
+
+def evaluate_parallel(
+    config: EvalConfig,
+    results: Path,
+    workers: int = 2,
+    ray_address: str | None = None,
+    on_attempt: Callable[[dict], None] | None = None,
+    on_scene: Callable[[int, list[dict]], None] | None = None,
+    done: list[dict] | None = None,
+) -> list[dict]:
+    """The protocol's rows, with scenes played by `workers` processes (or Ray actors)."""
+    config.validate()
+    if workers < 1:
+        raise FaglError(f"--workers must be at least 1, got {workers}")
+    rows = list(done or [])
+    finished = {int(r["scene_seed"]) for r in rows}
+    from fagl_bench.sim.scenes import load_scenario
+
+    seeds = (s for s in scene_seeds(load_scenario(config.scenario), config.seed) if s not in finished)
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    play = _ray_scenes if ray_address else _local_scenes
+    empty_scenes = 0
+    scenes = play(asdict(config), str(results), seeds, config.attempts, workers, threads, ray_address)
+    try:
+        for scene_seed, scene in scenes:
+            if len(rows) >= config.attempts:
+                break
+            empty_scenes = _check_empty(scene, empty_scenes, config)
+            for row in scene[: config.attempts - len(rows)]:
+                row = {**row, "attempt": len(rows)}
+                rows.append(row)
+                if on_attempt:
+                    on_attempt(row)
+            if on_scene:
+                on_scene(scene_seed, rows)
+    finally:
+        scenes.close()
+    return rows
+
+
+def _local_scenes(
+    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address
+) -> Iterator[tuple[int, list[dict]]]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")  # no forked copies of torch's or Bullet's threads
+    pool = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=_init_worker, initargs=(config, results, threads)
+    )
+    try:
+        pending = deque(pool.submit(_play, next(seeds), cap) for _ in range(workers))
+        while pending:
+            result = pending.popleft().result()
+            pending.append(pool.submit(_play, next(seeds), cap))
+            yield result
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _ray_scenes(
+    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str
+) -> Iterator[tuple[int, list[dict]]]:
+    try:
+        import ray
+    except ImportError:
+        raise FaglError("--ray needs Ray: pip install 'fagl-bench[ray]'") from None
+    if not ray.is_initialized():
+        ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
+
+    @ray.remote(num_cpus=1)
+    class SceneWorker:
+        def __init__(self, config: dict, results: str, threads: int):
+            self.runner = _build_runner(config, results, threads)
+
+        def play(self, scene_seed: int, cap: int) -> tuple[int, list[dict]]:
+            return scene_seed, self.runner.play(scene_seed, cap)
+
+    actors = [SceneWorker.remote(config, results, threads) for _ in range(workers)]
+    try:
+        pending = deque()
+        for i in range(workers):
+            pending.append((i, actors[i].play.remote(next(seeds), cap)))
+        while pending:
+            i, ref = pending.popleft()
+            result = ray.get(ref)
+            pending.append((i, actors[i].play.remote(next(seeds), cap)))
+            yield result
+    finally:
+        for actor in actors:
+            ray.kill(actor)

@@ -1,0 +1,86 @@
+"""Runs that survive a kill, and scenes played by several processes (or Ray) with the serial rows."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
+from fagl_bench.bench.run import run_benchmark
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.errors import FaglError
+
+
+def comparable(rows) -> pd.DataFrame:
+    frame = pd.DataFrame(rows).drop(columns=list(TIMING_COLUMNS))
+    for col in ("others_moved_mm", "others_rotated_deg"):
+        frame[col] = frame[col].map(lambda v: tuple(round(float(x), 6) for x in v))
+    return frame.reset_index(drop=True)
+
+
+def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_path):
+    config = EvalConfig("random", "scattered", attempts=24)
+    results = tmp_path / "results"
+    command = [sys.executable, "-m", "fagl_bench", "run", "--method", "random", "--scenario", "scattered",
+               "--attempts", "24", "--results", str(results)]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rows_file = results / "runs" / config.run_id / "attempts.parquet"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # wait until some scenes are finished and one is under way
+        if rows_file.exists() and 8 <= len(pd.read_parquet(rows_file)) < 24:
+            break
+        time.sleep(0.05)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    store = ResultStore.open(results)
+    before = len(store.read_rows(config.run_id))
+    assert 0 < before < 24 and not store.manifest(config.run_id)["complete"]
+    resumed = run_benchmark(config, results)
+    rows = store.read_rows(config.run_id)
+    assert len(rows) == 24 and list(rows["attempt"]) == list(range(24))  # none lost, none repeated
+    assert not resumed.skipped and store.manifest(config.run_id)["complete"]
+    uninterrupted = evaluate(config)
+    assert comparable(rows.to_dict("records")).equals(comparable(uninterrupted))
+
+
+def test_a_stored_run_with_other_settings_is_refused_not_mixed(tmp_path):
+    run_benchmark(EvalConfig("random", "single", attempts=3), tmp_path)
+    with pytest.raises(FaglError, match="attempts=3"):
+        run_benchmark(EvalConfig("random", "single", attempts=5), tmp_path)
+    assert len(ResultStore.open(tmp_path).read_rows(EvalConfig("random", "single").run_id)) == 3
+
+
+def test_two_workers_give_the_serial_rows(tmp_path):
+    config = EvalConfig("random", "scattered", attempts=14)
+    serial = run_benchmark(config, tmp_path / "serial").rows
+    parallel = run_benchmark(config, tmp_path / "parallel", workers=2).rows
+    assert len(parallel) == 14
+    assert comparable(parallel.to_dict("records")).equals(comparable(serial.to_dict("records")))
+
+
+def test_ray_tasks_give_the_serial_rows(tmp_path):
+    ray = pytest.importorskip("ray")
+    config = EvalConfig("oracle", "single", attempts=6)
+    serial = evaluate(config)
+    try:
+        rows = run_benchmark(config, tmp_path, workers=2, ray_address="local").rows
+    finally:
+        ray.shutdown()
+    assert comparable(rows.to_dict("records")).equals(comparable(serial))
+
+
+def test_bad_worker_counts_get_one_error_line(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "fagl_bench", "run", "--workers", "0", "--results", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 1 and result.stderr.strip().splitlines() == [
+        "error: --workers must be at least 1, got 0"
+    ]
+    assert not Path(tmp_path / "r" / "runs").exists()
