@@ -51,6 +51,14 @@ ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (
 NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
 ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]
 DeltaOption = Annotated[float, typer.Option(help="Scale of the destruction tolerance C during training.")]
+SeedsOption = Annotated[
+    int, typer.Option(help="Run K seeds from --seed on (training seeds and disjoint evaluation scene sets).")
+]
+WorkersOption = Annotated[int, typer.Option(help="Local processes playing scenes (one physics client each).")]
+RayOption = Annotated[
+    Optional[str],  # noqa: UP045 - typer reads the annotation
+    typer.Option(help="Play scenes as Ray tasks: a cluster address, 'auto', or 'local' (needs fagl-bench[ray])."),
+]
 
 
 def _fail(exc: FaglError) -> typer.Exit:
@@ -167,27 +175,33 @@ def run(
     net: NetOption = "lite",
     profile: ProfileOption = "quick",
     delta: DeltaOption = 1.0,
+    workers: WorkersOption = 1,
+    ray: RayOption = None,
+    seeds: SeedsOption = 1,
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
     A learned method is evaluated from its checkpoint for (net, profile, delta, seed), trained
-    first if there is none.
+    first if there is none. An interrupted run resumes after the last scene it finished.
     """
     from fagl_bench.bench.evaluate import EvalConfig
 
-    config = EvalConfig(
-        method,
-        scenario,
-        objects,
-        attempts,
-        seed,
-        deg_norm,
-        fit_gripper=fit_gripper,
-        profile=profile,
-        net=net,
-        delta=delta,
-    )
-    _run_with_progress(config, results, force)
+    if seeds < 1:
+        raise _fail(FaglError(f"--seeds must be at least 1, got {seeds}"))
+    for k in range(seed, seed + seeds):
+        config = EvalConfig(
+            method,
+            scenario,
+            objects,
+            attempts,
+            k,
+            deg_norm,
+            fit_gripper=fit_gripper,
+            profile=profile,
+            net=net,
+            delta=delta,
+        )
+        _run_with_progress(config, results, force, workers, ray)
 
 
 @app.command()
@@ -205,7 +219,7 @@ def demo(
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run_with_progress(config, results: Path, force: bool) -> None:
+def _run_with_progress(config, results: Path, force: bool, workers: int = 1, ray: str | None = None) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from fagl_bench.bench.run import run_benchmark
@@ -216,6 +230,8 @@ def _run_with_progress(config, results: Path, force: bool) -> None:
         config.validate()
         load_object_set(config.objects, fit_gripper=config.fit_gripper)
         ResultStore.open(results)
+        if workers < 1:
+            raise FaglError(f"--workers must be at least 1, got {workers}")
     except FaglError as exc:
         raise _fail(exc) from None
     successes = []
@@ -240,7 +256,7 @@ def _run_with_progress(config, results: Path, force: bool) -> None:
             progress.update(task, description=f"training {row['grasp']}")
 
         try:
-            result = run_benchmark(config, results, force=force, on_attempt=advance, on_train_grasp=trained)
+            result = run_benchmark(config, results, force, advance, trained, workers=workers, ray_address=ray)
         except FaglError as exc:
             progress.stop()
             raise _fail(exc) from None
@@ -267,45 +283,166 @@ def table(
     ] = "seen",
     fmt: Annotated[str, typer.Option("--format", help="rich, markdown or csv.")] = "rich",
     alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
+    seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
+    paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
+    by: Annotated[Optional[str], typer.Option(help="'outcome': break attempts down by outcome.")] = None,  # noqa: UP045
 ) -> None:
-    """Print GSR, AADG, F and AADG|g=1 per method and scenario from the stored rows."""
+    """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.bench.store import ResultStore
-    from fagl_bench.bench.tables import METRICS, format_cell, summarize, to_csv, to_markdown
+    from fagl_bench.bench.tables import outcomes, summarize, to_csv, to_markdown
 
-    if fmt not in ("rich", "markdown", "csv"):
-        raise _fail(FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv"))
+    name = Path(objects).name if "/" in objects else objects
     try:
-        store = ResultStore.open(results, create=False)
-        summary = summarize(store.all_rows(), objects=Path(objects).name if "/" in objects else objects, alpha=alpha)
+        if fmt not in ("rich", "markdown", "csv"):
+            raise FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv")
+        if by not in (None, "outcome"):
+            raise FaglError(f"unknown --by '{by}': choose outcome")
+        if seeds is not None and seeds < 1:
+            raise FaglError(f"--seeds must be at least 1, got {seeds}")
+        if not 0.0 <= alpha <= 1.0:
+            raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
+        rows = ResultStore.open(results, create=False).all_rows()
+        if seeds is not None and len(rows):
+            rows = rows[rows["seed"] < seeds]
+        summary = summarize(rows, objects=name, alpha=alpha)
     except (FaglError, ValueError) as exc:
         raise _fail(exc if isinstance(exc, FaglError) else FaglError(str(exc))) from None
     if not summary.cells:
         raise _fail(FaglError(f"no stored runs for object set '{objects}' in {results}"))
+    if by == "outcome":
+        _print_outcomes(outcomes(rows, name), fmt)
+        return
+    reference = None
+    if paper:
+        from fagl_bench.bench.paper import paper_cells
+
+        reference = paper_cells(name)
     if fmt == "markdown":
-        typer.echo(to_markdown(summary))
+        typer.echo(to_markdown(summary, reference))
         return
     if fmt == "csv":
         typer.echo(to_csv(summary), nl=False)
         return
+    _print_summary(summary, {"seen": "Table I", "unseen": "Table II"}.get(name, name), reference)
+
+
+def _print_summary(summary, which: str, reference: dict | None, key=None) -> None:
+    from fagl_bench.bench.tables import format_cell, paper_label
+
+    key = key or paper_label
+    objects = summary.objects
     title = (
-        f"{'Table I' if objects == 'seen' else 'Table II' if objects == 'unseen' else objects}: "
-        f"{objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {alpha}"
+        f"{which}: {objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
+        "± half the 95 % bootstrap interval; mm: mean true displacement of the other parts"
     )
     out = Table(title=title, box=box.SIMPLE_HEAD)
     out.add_column("method", no_wrap=True)
     short = {"single": "single", "scattered": "scatter", "cluttered": "clutter"}
+    columns = (("GSR", True), ("AADG", True), ("F", True), ("disturbance_mm", False))  # AADG|g=1: markdown, csv
+    heading = {"AADG|g=1": "A|g=1", "disturbance_mm": "mm"}
     for s in summary.scenarios:
-        for m in METRICS[:4]:
-            out.add_column(f"{short.get(s, s)}\n{m.replace('AADG|g=1', 'A|g=1')}", justify="right", no_wrap=True)
+        for metric, _ in columns:
+            out.add_column(f"{short.get(s, s)}\n{heading.get(metric, metric)}", justify="right", no_wrap=True)
     for method in summary.methods:
         cells = []
         for s in summary.scenarios:
             values = summary.cells.get((method, s))
-            cells += [format_cell(values, m) for m in METRICS[:4]]
+            for metric, ci in columns:
+                if metric == "disturbance_mm":
+                    cells.append("-" if not values else f"{values[metric]:.1f}")
+                else:
+                    cells.append(format_cell(values, metric, ci=ci, compact=True))
         out.add_row(method, *cells)
-    (console if console.is_terminal else Console(width=max(console.width, 150))).print(out)
+        if reference is not None and any((key(method), s) in reference for s in summary.scenarios):
+            cells = []
+            for s in summary.scenarios:
+                values = reference.get((key(method), s))
+                cells += [format_cell(values, m) if m in ("GSR", "AADG", "F") else "" for m, _ in columns]
+            out.add_row(f"[dim]  paper {key(method)}[/]", *[f"[dim]{c}[/]" for c in cells])
+    (console if console.is_terminal else Console(width=max(console.width, 170))).print(out)
     ns = sorted({int(v["n"]) for v in summary.cells.values()})
-    console.print(f"attempts per cell: {', '.join(map(str, ns))}")
+    seeds = sorted({int(v["seeds"]) for v in summary.cells.values()})
+    console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
+
+
+def _print_outcomes(shares, fmt: str) -> None:
+    if fmt == "csv":
+        typer.echo(shares.to_csv(), nl=False)
+        return
+    if fmt == "markdown":
+        columns = list(shares.columns)
+        lines = ["| method | scenario | " + " | ".join(columns) + " |", "|---|---|" + "---:|" * len(columns)]
+        for (method, scenario), values in shares.iterrows():
+            cells = [f"{int(v)}" if k == "n" else f"{v:.2f}" for k, v in values.items()]
+            lines.append(f"| {method} | {scenario} | " + " | ".join(cells) + " |")
+        typer.echo("\n".join(lines))
+        return
+    out = Table(title="attempts by outcome (share of each cell's attempts)", box=box.SIMPLE_HEAD)
+    for col in ("method", "scenario", *shares.columns):
+        out.add_column(col, justify="left" if col in ("method", "scenario") else "right", no_wrap=True)
+    for (method, scenario), values in shares.iterrows():
+        out.add_row(method, scenario, *[f"{v:.2f}" if k != "n" else f"{int(v)}" for k, v in values.items()])
+    (console if console.is_terminal else Console(width=max(console.width, 140))).print(out)
+
+
+@app.command()
+def ablate(
+    delta: Annotated[
+        list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
+    ],
+    scenario: Annotated[list[str], typer.Option(help="Scenarios (default: all three).")] = [],  # noqa: B006
+    objects: ObjectsOption = "seen",
+    attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
+    seed: Annotated[int, typer.Option(help="First seed.")] = 0,
+    seeds: SeedsOption = 1,
+    net: NetOption = "lite",
+    profile: ProfileOption = "quick",
+    results: ResultsOption = Path("results"),
+    workers: WorkersOption = 1,
+    paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
+) -> None:
+    """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C."""
+    from fagl_bench.bench.evaluate import EvalConfig
+    from fagl_bench.bench.tables import summarize
+    from fagl_bench.sim.scenes import SCENARIOS
+
+    try:
+        deltas = [1.0] + [d for d in (_parse_delta(text) for text in delta) if d != 1.0]
+        scenarios = list(scenario) or list(SCENARIOS)
+        configs = [
+            EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, delta=d)
+            for d in dict.fromkeys(deltas)
+            for s in scenarios
+            for k in range(seed, seed + seeds)
+        ]
+        for config in configs:
+            config.validate()
+    except FaglError as exc:
+        raise _fail(exc) from None
+    for config in configs:
+        _run_with_progress(config, results, force=False, workers=workers)
+    from fagl_bench.bench.store import ResultStore
+
+    rows = ResultStore.open(results).all_rows()
+    labels = {c.label for c in configs}
+    rows = rows[rows["label"].isin(labels) & rows["seed"].between(seed, seed + seeds - 1)]
+    summary = summarize(rows, objects=Path(objects).name if "/" in objects else objects)
+    reference = None
+    if paper:
+        from fagl_bench.bench.paper import paper_cells
+
+        reference = paper_cells(summary.objects, ablation=True)
+    _print_summary(summary, "Table III", reference, key=lambda label: f"fagl-d{label.rsplit('-d', 1)[1]}")
+
+
+def _parse_delta(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise FaglError(f"--delta must be a positive number, got '{text}'") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise FaglError(f"--delta must be a positive number, got {text}")
+    return value
 
 
 @app.command()

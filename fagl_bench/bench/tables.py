@@ -1,21 +1,32 @@
-"""Tables I / II from stored rows: GSR, AADG, F and AADG|g=1 per method and scenario."""
+"""Tables I-III from stored rows: GSR, AADG, F (with 95 % bootstrap intervals), AADG|g=1, n and the
+true disturbance per method and scenario; or the failures broken down by outcome.
+
+Rows of several seeds (training seeds and disjoint evaluation scene sets) pool into one cell:
+the value is computed over all its attempts, and the interval is a percentile bootstrap that
+resamples attempts within each seed (so every replicate keeps each seed's share).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
 from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.types import OUTCOMES
 
 METHOD_ORDER = ("vgl", "fcgqcnn", "ain", "aspn", "fagl", "random", "oracle")  # the paper's rows, then references
 METRICS = ("GSR", "AADG", "F", "AADG|g=1", "n")
+WITH_CI = ("GSR", "AADG", "F")
+BOOTSTRAP_REPLICATES = 2000
 
 
 @dataclass(frozen=True)
 class SummaryTable:
-    """Metrics per (method, scenario): `cells[(method, scenario)] = {metric: value}`."""
+    """Metrics per (method, scenario): `cells[(method, scenario)] = {metric: value}`, with
+    `<metric>_lo` / `<metric>_hi` for the interval, `seeds` and `disturbance_mm`."""
 
     objects: str
     deg_norms: tuple[str, ...]
@@ -25,25 +36,69 @@ class SummaryTable:
     alpha: float
 
 
+def bootstrap_ci(
+    g: np.ndarray,
+    a: np.ndarray,
+    groups: np.ndarray,
+    alpha: float = 0.5,
+    level: float = 0.95,
+    replicates: int = BOOTSTRAP_REPLICATES,
+    seed: int = 0,
+) -> dict[str, tuple[float, float]]:
+    """Percentile intervals of GSR, AADG and F, resampling attempts within each group (seed)."""
+    rng = np.random.default_rng(seed)
+    success = np.zeros(replicates)
+    adg_sum = np.zeros(replicates)
+    g, a, groups = np.asarray(g, float), np.asarray(a, float), np.asarray(groups)
+    for key in np.unique(groups):
+        gk, ak = g[groups == key], (a * g)[groups == key]
+        idx = rng.integers(len(gk), size=(replicates, len(gk)))
+        success += gk[idx].sum(1)
+        adg_sum += ak[idx].sum(1)
+    n = len(g)
+    values = {"GSR": success / n, "AADG": adg_sum / n}
+    values["F"] = alpha * values["GSR"] + (1 - alpha) * values["AADG"]
+    tail = (1 - level) / 2 * 100
+    return {k: (float(np.percentile(v, tail)), float(np.percentile(v, 100 - tail))) for k, v in values.items()}
+
+
 def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> SummaryTable:
     chosen = rows[rows["objects"] == objects] if len(rows) else rows
     cells: dict[tuple[str, str], dict[str, float]] = {}
     key = "label" if "label" in chosen else "method"
     for (method, scenario), group in chosen.groupby([key, "scenario"]) if len(chosen) else []:
         g, a = group["g"].to_numpy(bool), group["adg"].to_numpy(float)
+        seeds = group["seed"].to_numpy() if "seed" in group else np.zeros(len(group))
         gsr_v, aadg_v = gsr(g), aadg(g, a)
-        cells[(method, scenario)] = {
+        cell = {
             "GSR": gsr_v,
             "AADG": aadg_v,
             "F": f_score(gsr_v, aadg_v, alpha),
             "AADG|g=1": aadg_success(g, a),
             "n": float(len(group)),
+            "seeds": float(len(np.unique(seeds))),
+            "disturbance_mm": float(group["disturbance_mean_mm"].mean()) if "disturbance_mean_mm" in group else np.nan,
         }
+        for metric, (lo, hi) in bootstrap_ci(g, a, seeds, alpha).items():
+            cell[f"{metric}_lo"], cell[f"{metric}_hi"] = lo, hi
+        cells[(method, scenario)] = cell
     present = {m for m, _ in cells}
     methods = tuple(sorted(present, key=lambda m: (_rank(m), m)))
     scenarios = tuple(s for s in SCENARIOS if any(sc == s for _, sc in cells))
     norms = tuple(sorted(chosen["deg_norm"].unique())) if len(chosen) else ()
     return SummaryTable(objects, norms, methods, scenarios, cells, alpha)
+
+
+def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
+    """The share of attempts ending in each outcome, per method and scenario (DESIGN.md 3.10)."""
+    chosen = rows[rows["objects"] == objects]
+    key = "label" if "label" in chosen else "method"
+    shares = pd.crosstab([chosen[key], chosen["scenario"]], chosen["outcome"], normalize="index")
+    shares = shares.reindex(columns=[o for o in OUTCOMES if o in shares.columns])
+    shares["n"] = chosen.groupby([key, "scenario"]).size()
+    shares.index.names = ["method", "scenario"]
+    order = sorted(shares.index, key=lambda i: (_rank(i[0]), i[0], SCENARIOS.index(i[1]) if i[1] in SCENARIOS else 9))
+    return shares.loc[order]
 
 
 def _rank(label: str) -> int:
@@ -52,16 +107,26 @@ def _rank(label: str) -> int:
     return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)
 
 
-def to_markdown(table: SummaryTable) -> str:
-    header = "| method | " + " | ".join(f"{s} {m}" for s in table.scenarios for m in METRICS[:4]) + " |"
-    rule = "|---|" + "---:|" * (4 * len(table.scenarios))
+def paper_label(label: str) -> str:
+    """The paper's row a label stands for: 'fagl-lite-quick-d1' -> 'fagl' (Table I/II) or 'fagl-d1'."""
+    return label.split("-")[0]
+
+
+def to_markdown(table: SummaryTable, paper: dict | None = None) -> str:
+    metrics = METRICS[:4]
+    header = "| method | " + " | ".join(f"{s} {m}" for s in table.scenarios for m in metrics) + " |"
+    rule = "|---|" + "---:|" * (len(metrics) * len(table.scenarios))
     lines = [header, rule]
     for method in table.methods:
         cells = []
         for s in table.scenarios:
             values = table.cells.get((method, s))
-            cells += [format_cell(values, m) for m in METRICS[:4]]
+            cells += [format_cell(values, m, ci=True) for m in metrics]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
+        reference = (paper or {}).get
+        if paper is not None and any(reference((paper_label(method), s)) for s in table.scenarios):
+            cells = [format_cell(reference((paper_label(method), s)), m) for s in table.scenarios for m in metrics]
+            lines.append(f"| *paper: {paper_label(method)}* | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -80,7 +145,14 @@ def to_csv(table: SummaryTable) -> str:
     return pd.DataFrame(records).to_csv(index=False)
 
 
-def format_cell(values: dict | None, metric: str) -> str:
+def format_cell(values: dict | None, metric: str, ci: bool = False, compact: bool = False) -> str:
+    """'0.80', or with its interval '0.80 [0.63, 0.93]' (compact: '0.80±.15', the half width)."""
     if not values or pd.isna(values.get(metric, float("nan"))):
         return "-"
-    return f"{values[metric]:.2f}"
+    text = f"{values[metric]:.2f}"
+    lo, hi = values.get(f"{metric}_lo"), values.get(f"{metric}_hi")
+    if ci and lo is not None and hi is not None:
+        if compact:
+            return f"{text}±{(hi - lo) / 2:.2f}".replace("±0.", "±.")
+        return f"{text} [{lo:.2f}, {hi:.2f}]"
+    return text
