@@ -159,6 +159,15 @@ class FcGqcnnMethod(AffordanceAgent):
             cells[a] = torch.stack([torch.round(rows), torch.round(cols)], -1).long().numpy()
         return logits, cells, depths
 
+    def affordance(self, obs: Observation) -> np.ndarray:
+        """Grasp probability over (16 angle bins, 224, 224), best over depth bins: each angle's
+        stride-4 grid widened to its 4 x 4 cells and turned back to the heightmap (for figures)."""
+        logits, _, _ = self.quality(obs)
+        best = torch.sigmoid(torch.as_tensor(logits).max(1).values)  # (angles, n, n), turned frames
+        dense = best.repeat_interleave(STRIDE, -1).repeat_interleave(STRIDE, -2)[:, None]
+        phi = torch.tensor([angle_of(a) for a in range(N_ANGLE_BINS)])
+        return rotate(dense, phi)[:, 0].numpy()
+
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         size = obs.depth.shape[0]
         self.last_explored = explore and self.rng.random() < self.epsilon

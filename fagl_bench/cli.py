@@ -446,6 +446,144 @@ def _parse_delta(text: str) -> float:
 
 
 @app.command()
+def reproduce(
+    profile: ProfileOption = "quick",
+    seeds: SeedsOption = 1,
+    attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
+    net: NetOption = "lite",
+    results: ResultsOption = Path("results"),
+    workers: WorkersOption = 1,
+    dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
+) -> None:
+    """The whole study: every method trained and evaluated on every scenario and object set, the
+    ablation, the three tables and the figures. Resumable: run it again to go on."""
+    from fagl_bench.bench import study
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.bench.train import PROFILES
+    from fagl_bench.bench.train import train as train_method
+
+    try:
+        if profile not in PROFILES:
+            raise FaglError(f"unknown --profile '{profile}': choose {', '.join(PROFILES)}")
+        if seeds < 1 or attempts < 1 or workers < 1:
+            raise FaglError("--seeds, --attempts and --workers must be at least 1")
+        if net not in ("lite", "paper"):
+            raise FaglError(f"unknown --net '{net}': choose lite or paper")
+        ResultStore.open(results)
+    except FaglError as exc:
+        raise _fail(exc) from None
+    jobs = study.plan(profile, seeds, attempts, net)
+    left = study.remaining_s(jobs, results)
+    todo = sum(not study.job_done(j, results) for j in jobs)
+    console.print(
+        f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts per cell): {len(jobs)} jobs, "
+        f"{todo} to run, about {left / 60:.0f} min on 2 cores",
+        highlight=False,
+    )
+    if dry_run:
+        return
+
+    def report(i: int, n: int, job, seconds_left: float) -> None:
+        console.print(f"[{i + 1}/{n}] {job.kind} {job.name}: about {seconds_left / 60:.0f} min left", highlight=False)
+
+    def execute(job) -> None:
+        if job.kind == "train":
+            train_method(job.config, results)
+        else:
+            _run_with_progress(job.config, results, force=False, workers=workers)
+
+    try:
+        wall = study.run_study(jobs, results, execute, report)
+        folder = study.write_outputs(results, profile, net, seeds)
+    except FaglError as exc:
+        raise _fail(exc) from None
+    console.print(f"study done in {wall / 60:.1f} min; tables and figures in {folder}", highlight=False)
+    for number in ("I", "II", "III"):
+        console.print(f"\nTable {number}\n" + (folder / f"table_{number}.md").read_text(), highlight=False)
+
+
+@app.command()
+def plot(
+    kind: Annotated[str, typer.Option(help="bars, fig5, deg, curves or all.")] = "all",
+    objects: ObjectsOption = "seen",
+    method: Annotated[str, typer.Option(help="fig5: the method whose grasp is drawn.")] = "fagl",
+    scenario: Annotated[str, typer.Option(help="fig5: the scenario of the scene.")] = "cluttered",
+    scene: Annotated[int, typer.Option(help="fig5: which fixed evaluation scene (0 = the first).")] = 0,
+    net: NetOption = "lite",
+    profile: ProfileOption = "quick",
+    delta: DeltaOption = 1.0,
+    results: ResultsOption = Path("results"),
+    out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("results/figures"),
+) -> None:
+    """Figures from the stored rows and logs (and, for fig5, one grasp executed for the picture)."""
+    from fagl_bench.bench import figures
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.bench.tables import summarize
+
+    kinds = ("bars", "fig5", "deg", "curves")
+    try:
+        if kind not in (*kinds, "all"):
+            raise FaglError(f"unknown --kind '{kind}': choose {', '.join(kinds)} or all")
+        chosen = kinds if kind == "all" else (kind,)
+        rows = ResultStore.open(results, create=False).all_rows() if {"bars", "deg"} & set(chosen) else None
+        name = Path(objects).name if "/" in objects else objects
+        written = []
+        if "bars" in chosen:
+            written.append(figures.metric_bars(summarize(rows, name), out / f"metrics_{name}.png"))
+        if "deg" in chosen:
+            path, rho = figures.deg_vs_displacement(
+                rows[rows["objects"] == name], out / f"deg_vs_displacement_{name}.png"
+            )
+            written.append(path)
+            console.print(f"DEG vs true displacement: Spearman rho = {rho:.2f}", highlight=False)
+        if "curves" in chosen:
+            import pandas as pd
+
+            logs = {p.parent.name: pd.read_parquet(p) for p in sorted(Path(results).glob("checkpoints/*/log.parquet"))}
+            written.append(figures.learning_curves(logs, out / "learning_curves.png"))
+        if "fig5" in chosen:
+            written.append(_fig5(method, scenario, objects, scene, net, profile, delta, results, out))
+    except FaglError as exc:
+        raise _fail(exc) from None
+    for path in written:
+        console.print(f"wrote {path}", highlight=False)
+
+
+def _fig5(method, scenario, objects, scene, net, profile, delta, results, out) -> Path:
+    from fagl_bench.bench import figures
+    from fagl_bench.bench.evaluate import EvalConfig, SceneRunner
+    from fagl_bench.sim.scenes import eval_seeds, load_scenario
+
+    config = EvalConfig(method, scenario, objects, 1, profile=profile, net=net, delta=delta)
+    config.validate()
+    seeds = eval_seeds(load_scenario(scenario))
+    if not 0 <= scene < len(seeds):
+        raise FaglError(f"--scene must lie in 0..{len(seeds) - 1} for '{scenario}', got {scene}")
+    trained = None
+    if config.learned:
+        from fagl_bench.bench.train import has_checkpoint, load_trained
+
+        if not has_checkpoint(results, config.train_config()):
+            raise FaglError(f"no trained {config.label} in {results}: run `fagl-bench train --method {method}` first")
+        trained = load_trained(results, config.train_config())
+    runner = SceneRunner(config, trained)
+    try:
+        from fagl_bench.sim.scenes import load_or_generate
+
+        load_or_generate(runner.world, runner.camera, runner.scenario, runner.objects, seeds[scene])
+        runner.executor.attach()
+        maps = runner.executor.observe()
+        obs = runner.executor.observation(maps)
+        grasp = runner.method.act(obs, explore=False)
+        outcome = runner.executor.execute(grasp, maps)
+        title = f"{config.label} on {scenario} / {Path(objects).name}, scene {seeds[scene]}"
+        path = out / f"fig5_{config.label}_{scenario}_{seeds[scene]}.png"
+        return figures.grasp_figure(runner.method, obs, grasp, outcome.attempt, outcome.after.color, path, title)
+    finally:
+        runner.close()
+
+
+@app.command()
 def train(
     method: Annotated[str, typer.Option(help="A learned method (see `fagl-bench methods`).")] = "fagl",
     stage: Annotated[Optional[str], typer.Option(help="Train only this stage: blocks or seen.")] = None,  # noqa: UP045

@@ -39,6 +39,7 @@ class Disturbance:
     moved_mm: tuple[float, ...] = ()
     rotated_deg: tuple[float, ...] = ()
     threshold_mm: float = 5.0
+    scene_motion_mm: float = 0.0  # every part, the grasped one included: the largest corner motion, summed
 
     @property
     def mean_mm(self) -> float:

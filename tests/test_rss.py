@@ -171,3 +171,19 @@ def test_same_seed_gives_identical_rows():
     second = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
     strip = [[{k: v for k, v in r.items() if k not in timing} for r in rows] for rows in (first, second)]
     assert strip[0] == strip[1]
+
+
+def test_scene_motion_is_the_largest_corner_motion(world):
+    from types import SimpleNamespace
+
+    from fagl_bench.sim.rss import corner_motion_mm
+    from fagl_bench.sim.world import Pose
+
+    bar = SimpleNamespace(bounds_m=((-0.05, -0.015, -0.015), (0.05, 0.015, 0.015)))
+    still = Pose((0.0, 0.0, 0.015), (0.0, 0.0, 0.0, 1.0))
+    turned = Pose((0.0, 0.0, 0.015), (0.0, 0.0, float(np.sin(np.pi / 4)), float(np.cos(np.pi / 4))))
+    slid = Pose((0.01, 0.0, 0.015), (0.0, 0.0, 0.0, 1.0))
+    assert corner_motion_mm(world, bar, still, still) == pytest.approx(0.0)
+    assert corner_motion_mm(world, bar, still, slid) == pytest.approx(10.0)
+    # a quarter turn moves the corner (50, 15) mm to (-15, 50) mm
+    assert corner_motion_mm(world, bar, still, turned) == pytest.approx(np.hypot(65, 35), abs=0.01)

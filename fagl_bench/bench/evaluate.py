@@ -115,6 +115,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: floa
         "disturbance_mean_mm": d.mean_mm,
         "disturbance_max_mm": d.max_mm,
         "n_moved": d.n_moved,
+        "scene_motion_mm": d.scene_motion_mm,
         "others_moved_mm": list(d.moved_mm),
         "others_rotated_deg": list(d.rotated_deg),
         "grasped_kind": attempt.grasped_kind or "",

@@ -199,15 +199,31 @@ class RestorativeExecutor:
 
 
 def disturbance(world: World, poses_before: dict, exclude: int | None = None) -> Disturbance:
-    """How far every part except `exclude` moved since `poses_before` (mm and degrees)."""
-    moved, rotated = [], []
+    """How far every part except `exclude` moved since `poses_before` (mm and degrees), and the
+    whole scene's motion: the largest distance any corner of each part's box moved, summed over
+    every part still there (the grasped one included), in mm."""
+    moved, rotated, scene = [], [], 0.0
     for body, before in poses_before.items():
-        if body == exclude or body not in world.parts:
+        if body not in world.parts:
             continue
         now = world.pose(body)
+        scene += corner_motion_mm(world, world.parts[body], before, now)
+        if body == exclude:
+            continue
         moved.append(float(np.linalg.norm(np.subtract(now.position, before.position)) * 1000))
         rotated.append(quaternion_angle_deg(before.orientation, now.orientation))
-    return Disturbance(tuple(moved), tuple(rotated))
+    return Disturbance(tuple(moved), tuple(rotated), scene_motion_mm=scene)
+
+
+def corner_motion_mm(world: World, kind, before, after) -> float:
+    """The largest displacement of the 8 corners of a part's box between two poses (mm)."""
+    lo, hi = np.asarray(kind.bounds_m[0]), np.asarray(kind.bounds_m[1])
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    points = []
+    for pose in (before, after):
+        rot = np.asarray(world.client.getMatrixFromQuaternion(pose.orientation)).reshape(3, 3)
+        points.append(corners @ rot.T + np.asarray(pose.position))
+    return float(np.linalg.norm(points[1] - points[0], axis=1).max() * 1000)
 
 
 def quaternion_angle_deg(q1, q2) -> float:

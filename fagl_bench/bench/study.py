@@ -1,0 +1,151 @@
+"""`fagl-bench reproduce`: the whole study, resumable, with an estimate of the time left.
+
+The plan is every method (five learned, random, oracle) on every scenario and both object sets,
+plus FAGL trained under C x 0.5 and C x 2 on seen workpieces (Table III), for each seed. Each
+job is a training run or an evaluation run of the suite's own commands, which skip what is
+stored and resume what was interrupted; so does the study. It writes into the results folder's
+`studies/<profile>/`: the three tables (Markdown and CSV) and the figures. Rows, manifests and
+checkpoints stay in the results store, where `fagl-bench table` finds them.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.train import TrainConfig, checkpoint_dir, has_checkpoint
+from fagl_bench.methods import REGISTRY
+from fagl_bench.sim.scenes import SCENARIOS
+
+ABLATION_DELTAS = (0.5, 2.0)
+OBJECT_SETS = ("seen", "unseen")
+# seconds per training grasp and per evaluation attempt on 2 cores (lite nets), measured with
+# this suite; the estimate switches to the study's own rates as its jobs finish
+TRAIN_S_PER_GRASP = {"fagl": 0.65, "vgl": 1.1, "ain": 1.1, "aspn": 0.55, "fcgqcnn": 0.45}
+ATTEMPT_S = {"single": 0.15, "scattered": 0.25, "cluttered": 0.45}
+DECIDE_S = {"fcgqcnn": 1.3, "ain": 0.2, "vgl": 0.16, "oracle": 0.09}
+
+
+@dataclass(frozen=True)
+class Job:
+    kind: str  # "train" or "evaluate"
+    config: TrainConfig | EvalConfig
+
+    @property
+    def name(self) -> str:
+        return self.config.run_id
+
+    def estimate_s(self) -> float:
+        if self.kind == "train":
+            return TRAIN_S_PER_GRASP.get(self.config.method, 1.0) * self.config.budget
+        c = self.config
+        return c.attempts * (ATTEMPT_S.get(c.scenario, 0.3) + DECIDE_S.get(c.method, 0.02))
+
+
+def plan(profile: str = "quick", seeds: int = 1, attempts: int = 30, net: str = "lite") -> list[Job]:
+    jobs: list[Job] = []
+    for seed in range(seeds):
+        for name, spec in REGISTRY.items():
+            deltas = (1.0, *ABLATION_DELTAS) if name == "fagl" else (1.0,)
+            for delta in deltas:
+                if spec.learned:
+                    jobs.append(Job("train", TrainConfig(name, profile, delta=delta, net=net, seed=seed)))
+                for objects in OBJECT_SETS if delta == 1.0 else ("seen",):
+                    for scenario in SCENARIOS:
+                        config = EvalConfig(
+                            name, scenario, objects, attempts, seed, profile=profile, net=net, delta=delta
+                        )
+                        jobs.append(Job("evaluate", config))
+    return jobs
+
+
+def job_done(job: Job, results: Path) -> bool:
+    if job.kind == "train":
+        return has_checkpoint(results, job.config)
+    store = ResultStore.open(results)
+    manifest = store.manifest(job.config.run_id)
+    return bool(manifest and manifest.get("complete"))
+
+
+def job_progress(job: Job, results: Path) -> float:
+    """The fraction of a job already stored (a resumed training or evaluation)."""
+    if job_done(job, results):
+        return 1.0
+    if job.kind == "train":
+        log = checkpoint_dir(results, job.config) / "log.parquet"
+        return min(len(pd.read_parquet(log)) / job.config.budget, 1.0) if log.exists() else 0.0
+    manifest = ResultStore.open(results).manifest(job.config.run_id) or {}
+    return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
+
+
+def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0) -> float:
+    """Seconds left: each job's estimate times its unfinished share, scaled by the measured speed
+    (actual / estimated seconds over the jobs this study has run so far)."""
+    return speed * sum(job.estimate_s() * (1.0 - job_progress(job, results)) for job in jobs)
+
+
+def run_study(
+    jobs: list[Job],
+    results: Path,
+    execute: Callable[[Job], None],
+    report: Callable[[int, int, Job, float], None] | None = None,
+) -> float:
+    """Run the jobs not yet stored, in order; `report(i, n, job, seconds_left)` before each."""
+    spent, estimated = 0.0, 0.0
+    start = time.perf_counter()
+    for i, job in enumerate(jobs):
+        if job_done(job, results):
+            continue
+        speed = spent / estimated if estimated > 0 else 1.0
+        if report:
+            report(i, len(jobs), job, remaining_s(jobs[i:], results, speed))
+        share = 1.0 - job_progress(job, results)
+        t0 = time.perf_counter()
+        execute(job)
+        spent += time.perf_counter() - t0
+        estimated += job.estimate_s() * share
+    return time.perf_counter() - start
+
+
+def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
+    """The three tables (Markdown and CSV) and the figures into results/studies/<profile>/."""
+    from fagl_bench.bench import figures
+    from fagl_bench.bench.paper import paper_cells
+    from fagl_bench.bench.tables import outcomes, summarize, to_csv, to_markdown
+
+    folder = Path(results) / "studies" / profile
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = ResultStore.open(results).all_rows()
+    rows = rows[
+        (rows["seed"] < seeds)
+        & ((rows["profile"] == profile) | (rows["profile"] == ""))
+        & (rows["net"].isin([net, ""]))
+    ]
+    base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
+    written = {}
+    for number, objects in (("I", "seen"), ("II", "unseen")):
+        table = summarize(base, objects)
+        (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
+        (folder / f"table_{number}.csv").write_text(to_csv(table))
+        figures.metric_bars(table, folder / f"metrics_{objects}.png")
+        written[objects] = table
+    ablation = summarize(rows[rows["method"] == "fagl"], "seen")
+    (folder / "table_III.md").write_text(to_markdown(ablation) + "\n")
+    (folder / "table_III.csv").write_text(to_csv(ablation))
+    outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
+    _, rho = figures.deg_vs_displacement(base, folder / "deg_vs_displacement.png")
+    logs = {}
+    for log in sorted((Path(results) / "checkpoints").glob(f"*__{profile}__{net}__*/log.parquet")):
+        logs[log.parent.name] = pd.read_parquet(log)
+    figures.learning_curves(logs, folder / "learning_curves.png")
+    (folder / "summary.json").write_text(
+        json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_displacement_spearman": rho}, indent=1) + "\n"
+    )
+    return folder
