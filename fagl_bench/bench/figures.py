@@ -43,7 +43,10 @@ def metric_bars(table: SummaryTable, path: Path) -> Path:
         ax.set_title(metric)
         ax.set_ylim(0, 1.05)
         ax.grid(axis="y", alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper right")
+    if table.methods:
+        np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper right")
+    else:
+        np.atleast_1d(axes)[0].text(0.5, 0.5, "no stored runs", ha="center", transform=np.atleast_1d(axes)[0].transAxes)
     fig.suptitle(f"{table.objects} objects, DEG {'/'.join(table.deg_norms)}; whiskers: 95 % bootstrap interval")
     fig.tight_layout()
     return _save(fig, path)
@@ -85,7 +88,10 @@ def learning_curves(logs: dict[str, pd.DataFrame], path: Path, window: int = 50)
     ax.set_ylabel(f"GSR (running {window})")
     ax.set_ylim(0, 1)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no training logs", ha="center", transform=ax.transAxes)
     fig.tight_layout()
     return _save(fig, path)
 

@@ -1,0 +1,70 @@
+"""The study (`reproduce`): its plan, skipping what is stored, its estimate, its outputs; and `plot`."""
+
+import pytest
+from typer.testing import CliRunner
+
+from fagl_bench.bench import study
+from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.run import run_benchmark
+from fagl_bench.cli import app
+
+runner = CliRunner()
+
+
+def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
+    jobs = study.plan("quick", seeds=1, attempts=30)
+    trains = [j for j in jobs if j.kind == "train"]
+    evals = [j.config for j in jobs if j.kind == "evaluate"]
+    assert sorted({(t.config.method, t.config.delta) for t in trains}) == [
+        ("ain", 1.0), ("aspn", 1.0), ("fagl", 0.5), ("fagl", 1.0), ("fagl", 2.0), ("fcgqcnn", 1.0), ("vgl", 1.0),
+    ]  # fmt: skip
+    assert len(evals) == 7 * 3 * 2 + 2 * 3  # seven methods x scenarios x object sets, and Table III
+    assert {c.objects for c in evals if c.delta != 1.0} == {"seen"}
+    assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
+    # a training precedes the evaluations of its checkpoint
+    order = [j.name for j in jobs]
+    assert order.index("vgl__quick__lite__delta1__seed0") < order.index("vgl-lite-quick-d1__single__seen__seed0__union")
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    results = tmp_path_factory.mktemp("study")
+    for method in ("random", "oracle"):
+        for scenario in ("single", "scattered"):
+            run_benchmark(EvalConfig(method, scenario, attempts=3), results)
+    return results
+
+
+def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_path):
+    jobs = [j for j in study.plan("quick", attempts=3) if j.config.method in ("random", "oracle")]
+    done = [j for j in jobs if study.job_done(j, stored)]
+    assert len(done) == 4 and len(jobs) == 12
+    assert study.remaining_s(jobs, stored) < study.remaining_s(jobs, tmp_path)
+    executed = []
+    study.run_study(jobs, stored, lambda job: executed.append(job.name))
+    assert len(executed) == 8 and not {j.name for j in done} & set(executed)
+
+
+def test_outputs_are_the_three_tables_and_the_figures(stored):
+    folder = study.write_outputs(stored, "quick", "lite", seeds=1)
+    table = (folder / "table_I.md").read_text()
+    assert "| random |" in table and "| oracle |" in table
+    for name in ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_vs_displacement.png", "learning_curves.png"):
+        assert (folder / name).exists(), name
+
+
+def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path):
+    result = runner.invoke(app, ["reproduce", "--profile", "paper", "--dry-run", "--results", str(tmp_path)])
+    assert result.exit_code == 0 and "55 jobs, 55 to run, about" in result.output
+
+
+def test_plot_draws_every_figure(stored, tmp_path):
+    result = runner.invoke(
+        app, ["plot", "--results", str(stored), "--out", str(tmp_path), "--method", "oracle", "--scenario", "single"]
+    )
+    assert result.exit_code == 0, result.output
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"metrics_seen.png", "deg_vs_displacement_seen.png", "learning_curves.png"} <= names
+    assert any(n.startswith("fig5_oracle_single_") for n in names)
+    bad = runner.invoke(app, ["plot", "--kind", "pie", "--results", str(stored)])
+    assert bad.exit_code == 1 and "unknown --kind" in bad.output
