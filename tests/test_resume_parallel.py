@@ -84,3 +84,16 @@ def test_bad_worker_counts_get_one_error_line(tmp_path):
         "error: --workers must be at least 1, got 0"
     ]
     assert not Path(tmp_path / "r" / "runs").exists()
+
+
+def test_a_run_stored_by_another_version_is_refused(tmp_path):
+    import json
+
+    config = EvalConfig("random", "single", attempts=2)
+    run_benchmark(config, tmp_path)
+    path = tmp_path / "runs" / config.run_id / "manifest.json"
+    manifest = json.loads(path.read_text())
+    path.write_text(json.dumps({**manifest, "version": "0.0.1"}))
+    with pytest.raises(FaglError, match="stored by fagl-bench 0.0.1"):
+        run_benchmark(config, tmp_path)
+    assert run_benchmark(config, tmp_path, force=True).rows.shape[0] == 2

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from fagl_bench import __version__
 from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.errors import FaglError
@@ -47,6 +48,11 @@ def run_benchmark(
     previous = store.manifest(run_id)
     done: list[dict] = []
     if previous and not force:
+        if previous.get("version") != __version__:
+            raise FaglError(
+                f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "
+                "use --force to replace it, or another --results folder"
+            )
         stored = previous.get("config", {})
         wanted = json.loads(json.dumps(asdict(config)))
         if stored != wanted:
