@@ -13,9 +13,10 @@ ranked by surprise (|prediction - label|) and drawn with a power-law preference 
 surprising.
 
 Departures (README design notes): no ImageNet-pretrained trunks exist offline, so the trunks
-start from scratch and the learning rate is 1e-3 instead of VPG's 1e-4 (which assumes
-pretrained features); `lite` zooms by 1 with an output stride of 16 instead of zooming by 2 at
-stride 32 (the same output resolution at a quarter of the pixels); episodes are one grasp long
+start from scratch and the learning rate is 1e-3 instead of VPG's 1e-4 (which is tuned for
+pretrained features; 1e-4 was not tried at the quick budget); `lite` zooms by 1 with an output
+stride of 16 instead of zooming by 2 at stride 32 (the same output resolution at a quarter of
+the pixels); episodes are one grasp long
 (H = 1, as for FAGL), so VPG's discount never applies; the grasp height follows the suite's
 common rule for pixel grasps (`grasp_at_pixel`).
 """
