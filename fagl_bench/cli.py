@@ -403,7 +403,7 @@ def ablate(
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C."""
     from fagl_bench.bench.evaluate import EvalConfig
-    from fagl_bench.bench.tables import summarize
+    from fagl_bench.bench.tables import ablation_label, summarize
     from fagl_bench.sim.scenes import SCENARIOS
 
     try:
@@ -432,7 +432,7 @@ def ablate(
         from fagl_bench.bench.paper import paper_cells
 
         reference = paper_cells(summary.objects, ablation=True)
-    _print_summary(summary, "Table III", reference, key=lambda label: f"fagl-d{label.rsplit('-d', 1)[1]}")
+    _print_summary(summary, "Table III", reference, key=ablation_label)
 
 
 def _parse_delta(text: str) -> float:

@@ -97,3 +97,11 @@ def test_ablate_refuses_bad_deltas_before_anything_runs(tmp_path, value, fragmen
     result = runner.invoke(app, ["ablate", "--delta", value, "--results", str(tmp_path / "r")])
     assert_one_line_error(result, fragment)
     assert not (tmp_path / "r").exists()
+
+
+def test_paper_rows_belong_to_their_table():
+    from fagl_bench.bench.tables import ablation_label, paper_label
+
+    assert paper_label("fagl-lite-quick-d1") == "fagl" and paper_label("random") == "random"
+    assert paper_label("fagl-lite-quick-d0.5") is None  # a Table III row, not Table I's FAGL
+    assert ablation_label("fagl-lite-quick-d2") == "fagl-d2"

@@ -118,7 +118,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     """The three tables (Markdown and CSV) and the figures into results/studies/<profile>/."""
     from fagl_bench.bench import figures
     from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import outcomes, summarize, to_csv, to_markdown
+    from fagl_bench.bench.tables import ablation_label, outcomes, summarize, to_csv, to_markdown
 
     folder = Path(results) / "studies" / profile
     folder.mkdir(parents=True, exist_ok=True)
@@ -137,7 +137,9 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         figures.metric_bars(table, folder / f"metrics_{objects}.png")
         written[objects] = table
     ablation = summarize(rows[rows["method"] == "fagl"], "seen")
-    (folder / "table_III.md").write_text(to_markdown(ablation) + "\n")
+    (folder / "table_III.md").write_text(
+        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label) + "\n"
+    )
     (folder / "table_III.csv").write_text(to_csv(ablation))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
     _, rho = figures.deg_vs_displacement(base, folder / "deg_vs_displacement.png")

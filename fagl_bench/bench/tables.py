@@ -107,12 +107,21 @@ def _rank(label: str) -> int:
     return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)
 
 
-def paper_label(label: str) -> str:
-    """The paper's row a label stands for: 'fagl-lite-quick-d1' -> 'fagl' (Table I/II) or 'fagl-d1'."""
-    return label.split("-")[0]
+def paper_label(label: str) -> str | None:
+    """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
+    label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
+    parts = label.split("-")
+    if len(parts) > 1 and parts[-1].startswith("d") and parts[-1] != "d1":
+        return None
+    return parts[0]
 
 
-def to_markdown(table: SummaryTable, paper: dict | None = None) -> str:
+def ablation_label(label: str) -> str:
+    """The paper's Table III row of a FAGL label: 'fagl-lite-quick-d0.5' -> 'fagl-d0.5'."""
+    return f"fagl-d{label.rsplit('-d', 1)[1]}"
+
+
+def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label) -> str:
     metrics = METRICS[:4]
     header = "| method | " + " | ".join(f"{s} {m}" for s in table.scenarios for m in metrics) + " |"
     rule = "|---|" + "---:|" * (len(metrics) * len(table.scenarios))
@@ -124,9 +133,9 @@ def to_markdown(table: SummaryTable, paper: dict | None = None) -> str:
             cells += [format_cell(values, m, ci=True) for m in metrics]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
         reference = (paper or {}).get
-        if paper is not None and any(reference((paper_label(method), s)) for s in table.scenarios):
-            cells = [format_cell(reference((paper_label(method), s)), m) for s in table.scenarios for m in metrics]
-            lines.append(f"| *paper: {paper_label(method)}* | " + " | ".join(cells) + " |")
+        if paper is not None and any(reference((key(method), s)) for s in table.scenarios):
+            cells = [format_cell(reference((key(method), s)), m) for s in table.scenarios for m in metrics]
+            lines.append(f"| *paper: {key(method)}* | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
