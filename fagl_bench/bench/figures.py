@@ -44,11 +44,12 @@ def metric_bars(table: SummaryTable, path: Path) -> Path:
         ax.set_ylim(0, 1.05)
         ax.grid(axis="y", alpha=0.3)
     if table.methods:
-        np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper right")
+        handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+        fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=min(len(labels), 7), frameon=False)
     else:
         np.atleast_1d(axes)[0].text(0.5, 0.5, "no stored runs", ha="center", transform=np.atleast_1d(axes)[0].transAxes)
     fig.suptitle(f"{table.objects} objects, DEG {'/'.join(table.deg_norms)}; whiskers: 95 % bootstrap interval")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     return _save(fig, path)
 
 
