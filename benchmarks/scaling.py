@@ -1,6 +1,6 @@
 """Evaluation throughput with 1 and 2 local workers (and Ray with 2 local workers).
 
-    python benchmarks/scaling.py [--method random] [--scenario scattered] [--attempts 120] [--no-ray]
+    python benchmarks/scaling.py [--method random] [--scenario scattered] [--attempts 240] [--no-ray]
 
 Each configuration evaluates the same planned attempts into a fresh results folder and reports
 attempts per second of wall time, start-up of the worker processes included, and the speed-up
@@ -31,7 +31,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="evaluation scaling with workers")
     parser.add_argument("--method", default="random")
     parser.add_argument("--scenario", default="scattered")
-    parser.add_argument("--attempts", type=int, default=120)
+    parser.add_argument("--attempts", type=int, default=240)
     parser.add_argument("--no-ray", action="store_true")
     args = parser.parse_args()
     config = EvalConfig(args.method, args.scenario, attempts=args.attempts)

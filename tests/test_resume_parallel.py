@@ -1,5 +1,6 @@
 """Runs that survive a kill, and scenes played by several processes (or Ray) with the serial rows."""
 
+import io
 import os
 import signal
 import subprocess
@@ -24,25 +25,26 @@ def comparable(rows) -> pd.DataFrame:
 
 
 def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_path):
-    config = EvalConfig("random", "scattered", attempts=24)
+    planned = 40
+    config = EvalConfig("random", "scattered", attempts=planned)
     results = tmp_path / "results"
     command = [sys.executable, "-m", "fagl_bench", "run", "--method", "random", "--scenario", "scattered",
-               "--attempts", "24", "--results", str(results)]  # fmt: skip
+               "--attempts", str(planned), "--results", str(results)]  # fmt: skip
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rows_file = results / "runs" / config.run_id / "attempts.parquet"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:  # wait until some scenes are finished and one is under way
-        if rows_file.exists() and 8 <= len(pd.read_parquet(rows_file)) < 24:
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and process.poll() is None:  # a scene or more done, one under way
+        if rows_file.exists() and len(pd.read_parquet(io.BytesIO(rows_file.read_bytes()))) >= 8:
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     store = ResultStore.open(results)
     before = len(store.read_rows(config.run_id))
-    assert 0 < before < 24 and not store.manifest(config.run_id)["complete"]
+    assert 0 < before < planned and not store.manifest(config.run_id)["complete"], before
     resumed = run_benchmark(config, results)
     rows = store.read_rows(config.run_id)
-    assert len(rows) == 24 and list(rows["attempt"]) == list(range(24))  # none lost, none repeated
+    assert len(rows) == planned and list(rows["attempt"]) == list(range(planned))  # none lost, none repeated
     assert not resumed.skipped and store.manifest(config.run_id)["complete"]
     uninterrupted = evaluate(config)
     assert comparable(rows.to_dict("records")).equals(comparable(uninterrupted))

@@ -4,7 +4,7 @@ Each worker holds one world (one physics client) and one copy of the method, bui
 plays whole scenes (`SceneRunner.play`). Scenes are handed out in seed order and their rows are
 taken back in that order, then cut at the planned attempt count, so the rows are those of the
 serial run: a scene's rows depend only on (configuration, scene seed). A few scenes past the
-last one needed may be played and thrown away.
+last one needed may be played and thrown away (two per worker are kept in flight).
 """
 
 from __future__ import annotations
@@ -93,7 +93,8 @@ def _local_scenes(
         workers, mp_context=context, initializer=_init_worker, initargs=(config, results, threads)
     )
     try:
-        pending = deque(pool.submit(_play, next(seeds), cap) for _ in range(workers))
+        # two scenes per worker in flight, so no worker idles while the oldest scene finishes
+        pending = deque(pool.submit(_play, next(seeds), cap) for _ in range(2 * workers))
         while pending:
             result = pending.popleft().result()
             pending.append(pool.submit(_play, next(seeds), cap))
@@ -123,7 +124,7 @@ def _ray_scenes(
     actors = [SceneWorker.remote(config, results, threads) for _ in range(workers)]
     try:
         pending = deque()
-        for i in range(workers):
+        for i in list(range(workers)) * 2:  # two scenes queued per actor, as for local workers
             pending.append((i, actors[i].play.remote(next(seeds), cap)))
         while pending:
             i, ref = pending.popleft()

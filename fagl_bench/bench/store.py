@@ -11,6 +11,7 @@ written by this suite and is refused rather than mixed in.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from dataclasses import dataclass
@@ -84,7 +85,9 @@ class ResultStore:
         os.replace(tmp, path)
 
     def read_rows(self, run_id: str) -> pd.DataFrame:
-        return pd.read_parquet(self.run_dir(run_id) / "attempts.parquet")
+        # one read of the whole file: a reader that opened the path twice could see the old file
+        # and the new one of a concurrent atomic rewrite
+        return pd.read_parquet(io.BytesIO((self.run_dir(run_id) / "attempts.parquet").read_bytes()))
 
     def runs(self) -> list[str]:
         folder = self.root / "runs"
