@@ -207,7 +207,7 @@ def evaluate(
             if scene_seed in finished:
                 continue
             scene = runner.play(scene_seed, config.attempts - len(rows), len(rows), on_attempt)
-            empty_scenes = _check_empty(scene, empty_scenes, config)
+            empty_scenes = check_empty_scenes(scene, empty_scenes, config)
             rows += scene
             if on_scene:
                 on_scene(scene_seed, rows)
@@ -216,7 +216,7 @@ def evaluate(
         runner.close()
 
 
-def _check_empty(scene: list[dict], empty_scenes: int, config: EvalConfig) -> int:
+def check_empty_scenes(scene: list[dict], empty_scenes: int, config: EvalConfig) -> int:
     empty_scenes = 0 if scene else empty_scenes + 1
     if empty_scenes > 20:
         raise FaglError(f"scenario '{config.scenario}' keeps producing empty scenes")

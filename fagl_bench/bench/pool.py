@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict
 from pathlib import Path
 
-from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, _check_empty, scene_seeds
+from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, check_empty_scenes, scene_seeds
 from fagl_bench.errors import FaglError
 
 _RUNNER: SceneRunner | None = None
@@ -69,7 +69,7 @@ def evaluate_parallel(
         for scene_seed, scene in scenes:
             if len(rows) >= config.attempts:
                 break
-            empty_scenes = _check_empty(scene, empty_scenes, config)
+            empty_scenes = check_empty_scenes(scene, empty_scenes, config)
             for row in scene[: config.attempts - len(rows)]:
                 row = {**row, "attempt": len(rows)}
                 rows.append(row)
