@@ -28,7 +28,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from fagl_bench.learning.agent import AffordanceAgent
+from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import resnet
 from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
@@ -109,7 +109,7 @@ def line_targets(
     return turned, target
 
 
-class AinMethod(AffordanceAgent):
+class AinMethod(ReplayNetAgent):
     name = "ain"
     n_angles = N_ROTATIONS
 
@@ -178,19 +178,3 @@ class AinMethod(AffordanceAgent):
         self.optimizer.step()
         self.updates += 1
         return {"loss": float(loss.detach()), "lr": cfg.lr}
-
-    def learner_state(self) -> dict:
-        return {
-            "net": self.net.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "replay": self.replay.state_dict(),
-            "updates": self.updates,
-            "replay_rng": self.replay_rng.bit_generator.state,
-        }
-
-    def restore_learner(self, state: dict) -> None:
-        self.net.load_state_dict(state["net"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.replay.load_state_dict(state["replay"])
-        self.updates = int(state["updates"])
-        self.replay_rng.bit_generator.state = state["replay_rng"]

@@ -30,7 +30,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from fagl_bench.learning.agent import AffordanceAgent
+from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import densenet
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
@@ -122,7 +122,7 @@ def angles_of(indices: torch.Tensor | np.ndarray) -> torch.Tensor:
     return torch.as_tensor(indices).float() * (2 * torch.pi / N_ROTATIONS)
 
 
-class VglMethod(AffordanceAgent):
+class VglMethod(ReplayNetAgent):
     name = "vgl"
     n_angles = N_ROTATIONS
 
@@ -197,19 +197,3 @@ class VglMethod(AffordanceAgent):
         surprise = (q[: len(idx)].detach() - y).abs().numpy()
         self.replay.priority[idx] = surprise
         return {"loss": float(loss.detach()), "q_exec": float(q[: len(idx)].detach().mean()), "lr": self.config.lr}
-
-    def learner_state(self) -> dict:
-        return {
-            "net": self.net.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "replay": self.replay.state_dict(),
-            "updates": self.updates,
-            "replay_rng": self.replay_rng.bit_generator.state,
-        }
-
-    def restore_learner(self, state: dict) -> None:
-        self.net.load_state_dict(state["net"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.replay.load_state_dict(state["replay"])
-        self.updates = int(state["updates"])
-        self.replay_rng.bit_generator.state = state["replay_rng"]

@@ -86,3 +86,30 @@ class AffordanceAgent:
         checkpoint = load_checkpoint(path, self.name)
         self.restore(checkpoint["state"])
         return checkpoint["meta"]
+
+
+class ReplayNetAgent(AffordanceAgent):
+    """An agent with one net, its optimiser, a replay of past samples and a replay random stream
+    (VGL, AIN): their checkpointed learner state."""
+
+    net: object
+    optimizer: object
+    replay: object
+    replay_rng: np.random.Generator
+    updates: int = 0
+
+    def learner_state(self) -> dict:
+        return {
+            "net": self.net.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "replay": self.replay.state_dict(),
+            "updates": self.updates,
+            "replay_rng": self.replay_rng.bit_generator.state,
+        }
+
+    def restore_learner(self, state: dict) -> None:
+        self.net.load_state_dict(state["net"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.replay.load_state_dict(state["replay"])
+        self.updates = int(state["updates"])
+        self.replay_rng.bit_generator.state = state["replay_rng"]
