@@ -32,7 +32,7 @@ from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import resnet
 from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
-from fagl_bench.learning.rotations import pad_to_diagonal, rotate, rotate_pixel
+from fagl_bench.learning.rotations import angles_of, pad_to_diagonal, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
 from fagl_bench.quality import binarize
 from fagl_bench.types import Attempt, Observation
@@ -80,10 +80,6 @@ class AinConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998
     epsilon_min: float = 0.1
-
-
-def angles_of(indices) -> torch.Tensor:
-    return torch.as_tensor(indices).float() * (2 * torch.pi / N_ROTATIONS)
 
 
 def line_targets(
@@ -134,7 +130,7 @@ class AinMethod(ReplayNetAgent):
         color, _ = to_tensors(obs.color[None], obs.depth[None])
         size = color.shape[-1]
         padded, pad = pad_to_diagonal(color, multiple=16)
-        phi = angles_of(np.arange(N_ROTATIONS))
+        phi = angles_of(np.arange(N_ROTATIONS), N_ROTATIONS)
         self.net.eval()
         with torch.inference_mode():
             logits = self._logits(rotate(padded.expand(N_ROTATIONS, -1, -1, -1), -phi))
@@ -162,7 +158,7 @@ class AinMethod(ReplayNetAgent):
         color, _ = to_tensors(self.replay.color[idx], self.replay.depth[idx].astype(np.float32))
         action = torch.as_tensor(self.replay.action[idx])
         labels = torch.as_tensor(self.replay.reward[idx]).round().long()
-        phi = angles_of(action[:, 2])
+        phi = angles_of(action[:, 2], N_ROTATIONS)
         flip = torch.as_tensor(self.replay_rng.integers(2, size=len(idx)))  # the same grasp turned by 180 deg
         images, target = line_targets(
             color, action[:, 0], action[:, 1], phi + torch.pi * flip, labels, cfg.line_half_px

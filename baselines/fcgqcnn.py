@@ -232,10 +232,9 @@ class FcGqcnnMethod(AffordanceAgent):
         # cells turned in from outside the heightmap read the floor (height 0), as in the FC pass
         floor = crop(torch.ones_like(heights), rows, cols, -phi, CROP_PX)[:, 0] < 0.5
         windows[floor] = -z[:, None, None].expand_as(windows)[floor]
-        for w, label in zip(windows.numpy(), labels):
-            i = self.count % self.config.buffer
-            self.crops[i], self.labels[i] = w, label
-            self.count += 1
+        slots = (self.count + np.arange(len(labels))) % self.config.buffer  # a ring buffer
+        self.crops[slots], self.labels[slots] = windows.numpy(), labels
+        self.count += len(labels)
         return float(labels.mean())
 
     def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:

@@ -34,7 +34,7 @@ from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import densenet
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
-from fagl_bench.learning.rotations import pad_to_diagonal, rotate
+from fagl_bench.learning.rotations import angles_of, pad_to_diagonal, rotate
 from fagl_bench.methods import MethodContext
 from fagl_bench.types import Attempt, Observation
 
@@ -118,10 +118,6 @@ class VglConfig:
     epsilon_min: float = 0.1
 
 
-def angles_of(indices: torch.Tensor | np.ndarray) -> torch.Tensor:
-    return torch.as_tensor(indices).float() * (2 * torch.pi / N_ROTATIONS)
-
-
 class VglMethod(ReplayNetAgent):
     name = "vgl"
     n_angles = N_ROTATIONS
@@ -147,7 +143,7 @@ class VglMethod(ReplayNetAgent):
     def affordance(self, obs: Observation) -> np.ndarray:
         """Grasp values over (16, 224, 224): one pass of the net per rotation (batched)."""
         color, depth = to_tensors(obs.color[None], obs.depth[None])
-        phi = angles_of(np.arange(N_ROTATIONS))
+        phi = angles_of(np.arange(N_ROTATIONS), N_ROTATIONS)
         self.net.eval()
         with torch.inference_mode():
             q = self._forward(color.expand(N_ROTATIONS, -1, -1, -1), depth.expand(N_ROTATIONS, -1, -1, -1), phi)
@@ -186,7 +182,9 @@ class VglMethod(ReplayNetAgent):
         rows, cols, k = action[:, 0], action[:, 1], action[:, 2]
         symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS
         self.net.train()
-        q = self._forward(color.repeat(2, 1, 1, 1), depth.repeat(2, 1, 1, 1), angles_of(torch.cat([k, symmetric])))
+        q = self._forward(
+            color.repeat(2, 1, 1, 1), depth.repeat(2, 1, 1, 1), angles_of(torch.cat([k, symmetric]), N_ROTATIONS)
+        )
         b = torch.arange(2 * len(idx))
         q = q[b, 0, rows.repeat(2), cols.repeat(2)]
         loss = functional.huber_loss(q, y.repeat(2), delta=self.config.huber_delta)

@@ -23,6 +23,11 @@ def _affine(theta: torch.Tensor, scale_x, scale_y, tx, ty) -> torch.Tensor:
     )
 
 
+def angles_of(indices, n_angles: int, span: float = 2 * math.pi) -> torch.Tensor:
+    """Grasp angles (rad) of angle indices: `n_angles` steps over `span` (360 degrees by default)."""
+    return torch.as_tensor(indices).float() * (span / n_angles)
+
+
 def rotate(x: torch.Tensor, theta: torch.Tensor | float, mode: str = "bilinear") -> torch.Tensor:
     """Each image of (B, C, H, W) turned by its theta about the image centre."""
     b, _, h, w = x.shape
