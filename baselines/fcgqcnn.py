@@ -13,7 +13,9 @@ idea): on every training scene, candidate grasps are sampled (mostly on part pix
 angle bin and depth bin) and labelled by the suite's antipodal test on the simulator's true
 geometry (ray-cast contacts, both normals inside the mu = 0.5 friction cone, the part fits the
 opening, both fingers reach down collision-free). Training grasps that advance the scenes are
-uniform over part pixels: the labels do not depend on the policy, as with Dex-Net's offline set.
+uniform over part pixels: the labels do not depend on the policy, as with Dex-Net's offline set,
+so the training scenes are played apart from the learner (`fagl_bench/bench/collect.py`), by
+`--workers N` processes if asked, with the same result.
 
 The depth subtraction is evaluated exactly and cheaply: the first layer is linear and has no
 zero padding inside the window, so conv1(h - z) = conv1(h) - z * sum(w) and the 16 depth bins
@@ -28,6 +30,7 @@ training grasp, so the budget in grasps is FAGL's.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +49,19 @@ CROP_PX = 46
 STRIDE = 4
 HEIGHT_SCALE_M = 0.02
 OBJECT_HEIGHT_M = 0.003
+
+
+@contextmanager
+def one_thread():
+    """Updates on one thread: float sums depend on the thread count, and the learner's process
+    has one thread or two depending on who plays its training scenes; on one, a training with
+    collection workers ends bit for bit with the serial network."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
 
 
 class GQCNN(nn.Module):
@@ -112,7 +128,7 @@ def angle_of(index) -> float:
 class FcGqcnnMethod(AffordanceAgent):
     name = "fcgqcnn"
     n_angles = N_ANGLE_BINS
-    wants_analytic_labels = True  # the training loop hands `label_candidates` an AnalyticLabeller
+    offline_data = True  # its training scenes do not depend on its policy (bench/collect.py)
 
     def __init__(self, context: MethodContext, config: FcGqcnnConfig | None = None):
         config = config or FcGqcnnConfig()
@@ -168,15 +184,20 @@ class FcGqcnnMethod(AffordanceAgent):
         phi = torch.tensor([angle_of(a) for a in range(N_ANGLE_BINS)])
         return rotate(dense, phi)[:, 0].numpy()
 
+    def training_grasp(self, obs: Observation, rng: np.random.Generator) -> Grasp:
+        """The grasp that advances a training scene: uniform over part pixels, any angle bin."""
+        size = obs.depth.shape[0]
+        rows, cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
+        if len(rows) == 0:
+            rows, cols = np.array([rng.integers(size)]), np.array([rng.integers(size)])
+        k = int(rng.integers(len(rows)))
+        return self.context.grasp_at(obs, int(rows[k]), int(cols[k]), int(rng.integers(N_ANGLE_BINS)), 32)
+
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         size = obs.depth.shape[0]
         self.last_explored = explore and self.rng.random() < self.epsilon
         if self.last_explored:
-            rows, cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
-            if len(rows) == 0:
-                rows, cols = np.array([self.rng.integers(size)]), np.array([self.rng.integers(size)])
-            k = int(self.rng.integers(len(rows)))
-            return self.context.grasp_at(obs, int(rows[k]), int(cols[k]), int(self.rng.integers(N_ANGLE_BINS)), 32)
+            return self.training_grasp(obs, self.rng)
         logits, cells, depths = self.quality(obs)
         valid = ((cells >= 0) & (cells < size)).all(-1)  # (angle, i, j)
         if not explore:
@@ -202,9 +223,9 @@ class FcGqcnnMethod(AffordanceAgent):
     def label(attempt: Attempt) -> float:
         return 1.0 if attempt.g else 0.0
 
-    def candidates(self, obs: Observation) -> list[tuple[Grasp, float]]:
+    def candidates(self, obs: Observation, rng: np.random.Generator) -> list[tuple[Grasp, float]]:
         """Sampled grasps (mostly on part pixels) with their depth, for analytic labelling."""
-        cfg, size, rng = self.config, obs.depth.shape[0], self.sample_rng
+        cfg, size = self.config, obs.depth.shape[0]
         depths = depth_bins(obs.depth, self.context.gripper.min_tip_height_m)
         on_rows, on_cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
         out = []
@@ -218,10 +239,10 @@ class FcGqcnnMethod(AffordanceAgent):
             out.append((self.grasp(row, col, int(rng.integers(N_ANGLE_BINS)), z), z))
         return out
 
-    def label_candidates(self, obs: Observation, labeller) -> float:
-        """Sample candidates on this training observation, label them analytically, store their
-        crops; returns the fraction labelled positive."""
-        candidates = self.candidates(obs)
+    def labelled_sample(self, obs: Observation, labeller, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Candidates sampled on a training observation and labelled analytically: their crops
+        (float16, relative to each grasp depth) and labels, before the scene's grasp moves anything."""
+        candidates = self.candidates(obs, rng)
         labels = np.array([labeller(g) for g, _ in candidates], np.uint8)
         rows = torch.tensor([g.pixel[0] for g, _ in candidates], dtype=torch.float32)
         cols = torch.tensor([g.pixel[1] for g, _ in candidates], dtype=torch.float32)
@@ -232,22 +253,32 @@ class FcGqcnnMethod(AffordanceAgent):
         # cells turned in from outside the heightmap read the floor (height 0), as in the FC pass
         floor = crop(torch.ones_like(heights), rows, cols, -phi, CROP_PX)[:, 0] < 0.5
         windows[floor] = -z[:, None, None].expand_as(windows)[floor]
-        slots = (self.count + np.arange(len(labels))) % self.config.buffer  # a ring buffer
-        self.crops[slots], self.labels[slots] = windows.numpy(), labels
+        return windows.numpy().astype(np.float16), labels
+
+    def learn_from(self, sample: tuple[np.ndarray, np.ndarray]) -> None:
+        """Store one training grasp's labelled crops (a ring buffer) and count the grasp."""
+        crops, labels = sample
+        slots = (self.count + np.arange(len(labels))) % self.config.buffer
+        self.crops[slots], self.labels[slots] = crops, labels
         self.count += len(labels)
-        return float(labels.mean())
+        self.grasps_seen += 1
 
     def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
-        self.grasps_seen += 1  # the executed grasp's outcome is not a label: labels are analytic
+        raise TypeError("FC-GQ-CNN learns from analytic labels (learn_from), not from executed grasps")
 
     def update(self) -> dict[str, float]:
         n = len(self)
         if n < self.config.batch:
             return {}
-        cfg, losses = self.config, []
         positives = float(self.labels[:n].mean())
         pos_weight = torch.tensor(min(max((1 - positives) / max(positives, 1e-3), 1.0), 20.0))
         self.net.train()
+        with one_thread():
+            losses = self._steps(n, pos_weight)
+        return {"loss": float(np.mean(losses)), "lr": self.config.lr, "positives": positives}
+
+    def _steps(self, n: int, pos_weight: torch.Tensor) -> list[float]:
+        cfg, losses = self.config, []
         for _ in range(cfg.updates_per_grasp):
             idx = self.sample_rng.choice(n, size=cfg.batch, replace=False)
             x = torch.as_tensor(self.crops[idx].astype(np.float32))[:, None]
@@ -265,7 +296,7 @@ class FcGqcnnMethod(AffordanceAgent):
             self.optimizer.step()
             self.updates += 1
             losses.append(float(loss.detach()))
-        return {"loss": float(np.mean(losses)), "lr": cfg.lr, "positives": positives}
+        return losses
 
     def learner_state(self) -> dict:
         n = len(self)

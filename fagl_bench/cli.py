@@ -459,7 +459,7 @@ def reproduce(
     ablation, the three tables and the figures. Resumable: run it again to go on."""
     from fagl_bench.bench import study
     from fagl_bench.bench.store import ResultStore
-    from fagl_bench.bench.train import PROFILES
+    from fagl_bench.bench.train import PROFILES, has_offline_data
     from fagl_bench.bench.train import train as train_method
 
     try:
@@ -473,7 +473,7 @@ def reproduce(
     except FaglError as exc:
         raise _fail(exc) from None
     jobs = study.plan(profile, seeds, attempts, net)
-    left = study.remaining_s(jobs, results)
+    left = study.remaining_s(jobs, results, workers=workers)
     todo = sum(not study.job_done(j, results) for j in jobs)
     console.print(
         f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts per cell): {len(jobs)} jobs, "
@@ -483,17 +483,17 @@ def reproduce(
     if dry_run:
         return
 
-    def report(i: int, n: int, job, seconds_left: float) -> None:
-        console.print(f"[{i + 1}/{n}] {job.kind} {job.name}: about {seconds_left / 60:.0f} min left", highlight=False)
+    def report(what: str, seconds_left: float) -> None:
+        console.print(f"{what}: about {seconds_left / 60:.0f} min left", highlight=False)
 
     def execute(job) -> None:
         if job.kind == "train":
-            train_method(job.config, results)
+            train_method(job.config, results, workers=workers if has_offline_data(job.config.method) else 1)
         else:
             _run_with_progress(job.config, results, force=False, workers=workers)
 
     try:
-        wall = study.run_study(jobs, results, execute, report)
+        wall = study.run_study(jobs, results, execute, report, workers)
         folder = study.write_outputs(results, profile, net, seeds)
     except FaglError as exc:
         raise _fail(exc) from None
@@ -594,6 +594,9 @@ def train(
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
     results: ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
+    workers: Annotated[
+        int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
+    ] = 1,
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -635,7 +638,7 @@ def train(
             )
 
         try:
-            result = run_training(config, results, on_grasp=advance)
+            result = run_training(config, results, on_grasp=advance, workers=workers)
         except FaglError as exc:
             progress.stop()
             raise _fail(exc) from None

@@ -176,12 +176,14 @@ def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
 
 def test_fcgqcnn_learns_from_labelled_candidates_only():
     method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
-    obs = scene_obs()
-    positive = method.label_candidates(obs, lambda g: g.pixel[0] < 112)  # a stand-in labeller
-    assert 0 < positive < 1 and len(method) == method.config.candidates_per_grasp
-    method.record(attempt(True), obs, obs)
-    assert len(method) == method.config.candidates_per_grasp  # executed outcomes are not labels
-    method.label_candidates(obs, lambda g: g.pixel[0] < 112)
+    obs, rng = scene_obs(), np.random.default_rng(0)
+    crops, labels = method.labelled_sample(obs, lambda g: g.pixel[0] < 112, rng)  # a stand-in labeller
+    assert crops.shape == (method.config.candidates_per_grasp, CROP_PX, CROP_PX) and 0 < labels.mean() < 1
+    method.learn_from((crops, labels))
+    assert len(method) == method.config.candidates_per_grasp and method.grasps_seen == 1
+    with pytest.raises(TypeError, match="analytic labels"):
+        method.record(attempt(True), obs, obs)  # executed outcomes are not labels
+    method.learn_from(method.labelled_sample(obs, lambda g: g.pixel[0] < 112, rng))
     assert np.isfinite(method.update()["loss"])
     grasp = method.act(obs)
     assert 0.002 <= grasp.z <= 0.03 and 0 <= grasp.phi < math.pi

@@ -45,6 +45,20 @@ def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_pat
     assert len(executed) == 8 and not {j.name for j in done} & set(executed)
 
 
+def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(tmp_path):
+    from fagl_bench.bench.train import TrainConfig, has_checkpoint
+
+    trainings = [study.Job("train", TrainConfig(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")]
+    evaluation = study.Job("evaluate", EvalConfig("random", "single", attempts=1))
+    executed, reports = [], []
+    study.run_study(
+        [trainings[0], evaluation, trainings[1]], tmp_path, executed.append, lambda what, s: reports.append(what), 2
+    )
+    assert all(has_checkpoint(tmp_path, t.config) for t in trainings)
+    assert executed == [evaluation]  # the trainings ran in the pool, not through `execute`
+    assert reports[0] == "training 2 runs, 2 at a time" and sum(r.startswith("trained ") for r in reports) == 2
+
+
 def test_outputs_are_the_three_tables_and_the_figures(stored):
     folder = study.write_outputs(stored, "quick", "lite", seeds=1)
     table = (folder / "table_I.md").read_text()

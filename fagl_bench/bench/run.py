@@ -64,11 +64,12 @@ def run_benchmark(
     start = time.perf_counter()
     method = None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
-        from fagl_bench.bench.train import has_checkpoint, load_trained, train
+        from fagl_bench.bench.train import has_checkpoint, has_offline_data, load_trained, train
 
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
-            train(train_config, results, on_grasp=on_train_grasp)
+            collectors = workers if has_offline_data(config.method) and not ray_address else 1
+            train(train_config, results, on_grasp=on_train_grasp, workers=collectors)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config)
     scenes_done = sorted({int(r["scene_seed"]) for r in done})

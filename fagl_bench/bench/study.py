@@ -6,6 +6,12 @@ job is a training run or an evaluation run of the suite's own commands, which sk
 stored and resume what was interrupted; so does the study. It writes into the results folder's
 `studies/<profile>/`: the three tables (Markdown and CSV) and the figures. Rows, manifests and
 checkpoints stay in the results store, where `fagl-bench table` finds them.
+
+With `workers` = N > 1 the trainings left run N at a time first, each in its own process on one
+thread (the learners of the on-policy methods use their own grasps, so one training cannot be
+split; N trainings can run side by side), then the evaluations, each with N workers. Floating
+point sums depend on the thread count, so a network trained this way may differ in its last bits
+from one trained by `fagl-bench train` on two threads.
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -27,8 +33,10 @@ from fagl_bench.sim.scenes import SCENARIOS
 ABLATION_DELTAS = (0.5, 2.0)
 OBJECT_SETS = ("seen", "unseen")
 # seconds per training grasp and per evaluation attempt on 2 cores (lite nets), measured with
-# this suite; the estimate switches to the study's own rates as its jobs finish
+# this suite; the estimate switches to the study's own rates as its jobs finish. Trainings alone
+# on both cores, and two side by side on one core each (per grasp, each).
 TRAIN_S_PER_GRASP = {"fagl": 0.65, "vgl": 1.1, "ain": 1.1, "aspn": 0.55, "fcgqcnn": 0.45}
+TRAIN_S_PER_GRASP_ONE_CORE = {"fagl": 1.1, "vgl": 1.05, "ain": 1.1, "aspn": 0.9, "fcgqcnn": 0.5}
 ATTEMPT_S = {"single": 0.15, "scattered": 0.25, "cluttered": 0.45}
 DECIDE_S = {"fcgqcnn": 1.3, "ain": 0.2, "vgl": 0.16, "oracle": 0.09}
 
@@ -42,8 +50,11 @@ class Job:
     def name(self) -> str:
         return self.config.run_id
 
-    def estimate_s(self) -> float:
+    def estimate_s(self, workers: int = 1) -> float:
+        """Seconds of wall time; with `workers` > 1 a training's share of the parallel phase."""
         if self.kind == "train":
+            if workers > 1:
+                return TRAIN_S_PER_GRASP_ONE_CORE.get(self.config.method, 1.0) * self.config.budget / workers
             return TRAIN_S_PER_GRASP.get(self.config.method, 1.0) * self.config.budget
         c = self.config
         return c.attempts * (ATTEMPT_S.get(c.scenario, 0.3) + DECIDE_S.get(c.method, 0.02))
@@ -85,33 +96,75 @@ def job_progress(job: Job, results: Path) -> float:
     return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
 
 
-def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0) -> float:
+def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1) -> float:
     """Seconds left: each job's estimate times its unfinished share, scaled by the measured speed
     (actual / estimated seconds over the jobs this study has run so far)."""
-    return speed * sum(job.estimate_s() * (1.0 - job_progress(job, results)) for job in jobs)
+    return speed * sum(job.estimate_s(workers) * (1.0 - job_progress(job, results)) for job in jobs)
 
 
 def run_study(
     jobs: list[Job],
     results: Path,
     execute: Callable[[Job], None],
-    report: Callable[[int, int, Job, float], None] | None = None,
+    report: Callable[[str, float], None] | None = None,
+    workers: int = 1,
 ) -> float:
-    """Run the jobs not yet stored, in order; `report(i, n, job, seconds_left)` before each."""
+    """Run the jobs not yet stored, in order; `report(what, seconds_left)` before each job (and
+    as each training run side by side finishes)."""
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()
+    trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results)]
+    if workers > 1 and len(trainings) > 1:
+        spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report)
     for i, job in enumerate(jobs):
         if job_done(job, results):
             continue
         speed = spent / estimated if estimated > 0 else 1.0
         if report:
-            report(i, len(jobs), job, remaining_s(jobs[i:], results, speed))
+            report(f"[{i + 1}/{len(jobs)}] {job.kind} {job.name}", remaining_s(jobs[i:], results, speed, workers))
         share = 1.0 - job_progress(job, results)
         t0 = time.perf_counter()
         execute(job)
         spent += time.perf_counter() - t0
-        estimated += job.estimate_s() * share
+        estimated += job.estimate_s(workers) * share
     return time.perf_counter() - start
+
+
+def _train(config: dict, results: str) -> None:
+    import torch
+
+    from fagl_bench.bench.train import train
+
+    torch.set_num_threads(1)
+    train(TrainConfig(**config), Path(results))
+
+
+def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[float, float]:
+    """The trainings left, `workers` at a time in spawned processes, longest first; returns the
+    phase's (wall seconds, estimated seconds) for the estimates that follow."""
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    def left(job: Job) -> float:
+        return job.estimate_s(workers) * (1.0 - job_progress(job, results))
+
+    trainings = sorted(trainings, key=left, reverse=True)
+    estimated = sum(left(j) for j in trainings)
+    if report:
+        report(f"training {len(trainings)} runs, {workers} at a time", remaining_s(jobs, results, 1.0, workers))
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        running = {pool.submit(_train, asdict(j.config), str(results)): j for j in trainings}
+        while running:
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                job = running.pop(future)
+                future.result()  # a failed training stops the study here, with its error
+                if report:
+                    progressed = estimated - sum(left(j) for j in running.values())
+                    speed = (time.perf_counter() - t0) / max(progressed, 1e-9)
+                    report(f"trained {job.name}", remaining_s(jobs, results, speed, workers))
+    return time.perf_counter() - t0, estimated
 
 
 def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:

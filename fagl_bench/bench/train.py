@@ -21,11 +21,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from fagl_bench.bench.collect import MAX_FAILURES, Collectors, training_scene_seed
 from fagl_bench.bench.store import ResultStore
-from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import MethodContext, make_method, method_spec
-from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
@@ -148,9 +148,16 @@ def method_config(method: str, net: str = "lite", delta: float = 1.0, profile: s
     return cls(**options)
 
 
-def build_method(config: TrainConfig, world: World | None = None):
+def has_offline_data(method: str) -> bool:
+    """Whether a method's training data does not depend on its policy, so that other workers may
+    play its training scenes (FC-GQ-CNN: analytic labels, uniform grasps; bench/collect.py)."""
+    module, attr = method_spec(method).target.split(":")
+    return bool(getattr(getattr(importlib.import_module(module), attr), "offline_data", False))
+
+
+def build_method(config: TrainConfig):
     options = method_config(config.method, config.net, config.delta, config.profile)
-    return make_method(config.method, MethodContext(seed=config.seed, world=world), options)
+    return make_method(config.method, MethodContext(seed=config.seed), options)
 
 
 def train(
@@ -158,9 +165,23 @@ def train(
     results: Path,
     on_grasp: Callable[[dict], None] | None = None,
     stop_after: int | None = None,
+    workers: int = 1,
 ) -> TrainResult:
-    """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests)."""
+    """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests).
+
+    `workers` > 1 plays the training scenes in that many processes, for methods whose training
+    data does not depend on their policy (`offline_data`, see bench/collect.py); the others learn
+    from their own grasps as they go, which no second process can play ahead of them.
+    """
     config.validate()
+    if workers < 1:
+        raise FaglError(f"--workers must be at least 1, got {workers}")
+    offline = has_offline_data(config.method)
+    if workers > 1 and not offline:
+        raise FaglError(
+            f"'{config.method}' learns from its own grasps, so no other worker can play its training "
+            "scenes ahead of it; train it with --workers 1 (reproduce --workers N trains N at once)"
+        )
     ResultStore.open(results)  # checkpoints live in a results folder of ours
     folder = checkpoint_dir(results, config)
     latest, final = folder / "latest.pt", folder / "final.pt"
@@ -169,75 +190,40 @@ def train(
     if final.exists():  # already trained to this budget
         log = pd.read_parquet(log_path) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
-    with World(DEFAULT_WORLD) as world:
-        method = build_method(config, world)
-        done, scene_counter, log_rows = 0, 0, []
-        if latest.exists():
-            meta = method.load(latest)
-            _check_meta(meta, config)
-            done, scene_counter = int(meta["grasps_done"]), int(meta["scene_counter"])
-            if log_path.exists():
-                log_rows = pd.read_parquet(log_path).to_dict("records")[:done]
-        resumed_from = done
-        camera = Camera(world.config.camera)
-        executor = RestorativeExecutor(world, camera)
-        labeller = (
-            AnalyticLabeller(world, method.context.gripper) if getattr(method, "wants_analytic_labels", False) else None
-        )
-        offset = 0
-        for stage_index, stage in enumerate(config.stages):
-            stage_end = offset + stage.grasps
-            if done >= stage_end:
-                offset = stage_end
-                continue
-            objects = load_object_set(stage.objects)
-            maps, failures = None, 0
-            while done < stage_end:
-                if stop_after is not None and done - resumed_from >= stop_after:
-                    break
-                if maps is None or not world.parts_in_workspace() or failures >= 10:
-                    seed = (config.seed * 100_003 + scene_counter) % TEST_SEED_BASE  # training seeds only
-                    scenario = load_scenario(_scenario_of(stage, scene_counter))
-                    generate_scene(world, camera, scenario, objects, seed)
-                    scene_counter += 1
-                    executor.attach()
-                    maps, failures = executor.observe(), 0
-                obs = executor.observation(maps)
-                if labeller is not None:  # analytic labels of sampled grasps, before this grasp moves anything
-                    method.label_candidates(obs, labeller)
-                grasp = method.act(obs, explore=True)
-                outcome = executor.execute(grasp, maps)
-                attempt = outcome.attempt
-                method.record(attempt, obs, executor.observation(outcome.after))
-                stats = method.update()
-                done += 1
-                failures = 0 if attempt.g else failures + 1
-                row = {
-                    "grasp": done,
-                    "stage": stage.objects,
-                    "scenario": scenario.name,
-                    "g": attempt.g,
-                    "explored": bool(getattr(method, "last_explored", False)),
-                    "outcome": attempt.outcome,
-                    "deg_union": attempt.deg_union,
-                    "deg_hw": attempt.deg_hw,
-                    "feedback": method.label(attempt),
-                    "loss": stats.get("loss", float("nan")),
-                    "epsilon": method.epsilon,
-                    "lr": stats.get("lr", float("nan")),
-                }
-                log_rows.append(row)
-                if on_grasp:
-                    on_grasp(row)
-                maps = outcome.next
-                if done % config.checkpoint_every == 0 or done == config.budget:
-                    _save(method, latest, config, done, scene_counter, stage_index, log_rows, log_path)
-            offset = stage_end
-            if stop_after is not None and done - resumed_from >= stop_after:
-                break
-        if done >= config.budget:
-            _save(method, final, config, done, scene_counter, len(config.stages) - 1, log_rows, log_path)
-            _plot_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", config)
+    method = build_method(config)
+    position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
+    log_rows: list[dict] = []
+    if latest.exists():
+        meta = method.load(latest)
+        _check_meta(meta, config)
+        position.update({k: int(meta.get(k, 0)) for k in position})
+        if log_path.exists():
+            log_rows = pd.read_parquet(log_path).to_dict("records")[: position["grasps_done"]]
+    resumed_from = position["grasps_done"]
+
+    def learned(row: dict, stats: dict, at: dict) -> bool:
+        """Log one learned-from grasp and checkpoint when due; True when this session should stop."""
+        row = {
+            "grasp": at["grasps_done"],
+            **row,
+            "loss": stats.get("loss", float("nan")),
+            "epsilon": method.epsilon,
+            "lr": stats.get("lr", float("nan")),
+        }
+        log_rows.append(row)
+        if on_grasp:
+            on_grasp(row)
+        done = at["grasps_done"]
+        if done % config.checkpoint_every == 0 or done == config.budget:
+            _save(method, latest, config, at, log_rows, log_path)
+        return stop_after is not None and done - resumed_from >= stop_after
+
+    learn = _learn_offline if offline else _learn_on_policy
+    position = learn(method, config, position, learned, workers)
+    done = position["grasps_done"]
+    if done >= config.budget:
+        _save(method, final, config, position, log_rows, log_path)
+        _plot_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", config)
     return TrainResult(
         config.run_id,
         pd.DataFrame(log_rows),
@@ -248,23 +234,106 @@ def train(
     )
 
 
-def _save(
-    method,
-    path: Path,
-    config: TrainConfig,
-    done: int,
-    scene_counter: int,
-    stage_index: int,
-    log_rows: list[dict],
-    log_path: Path,
-) -> None:
-    meta = {
-        "train_config": asdict(config),
-        "grasps_done": done,
-        "scene_counter": scene_counter,
-        "stage_index": stage_index,
-        "budget": config.budget,
-    }
+def _learn_on_policy(method, config: TrainConfig, position: dict, learned, workers: int) -> dict:
+    """Act, execute with RSS, record, update: the method's own grasps advance the scenes. A
+    resumed run starts a fresh scene (the next index) where the checkpoint left off."""
+    done, scene_counter = position["grasps_done"], position["scene_counter"]
+    with World(DEFAULT_WORLD) as world:
+        camera = Camera(world.config.camera)
+        executor = RestorativeExecutor(world, camera)
+        offset = 0
+        for stage_index, stage in enumerate(config.stages):
+            stage_end = offset + stage.grasps
+            offset = stage_end
+            if done >= stage_end:
+                continue
+            objects = load_object_set(stage.objects)
+            maps, failures = None, 0
+            while done < stage_end:
+                if maps is None or not world.parts_in_workspace() or failures >= MAX_FAILURES:
+                    scenario = load_scenario(_scenario_of(stage, scene_counter))
+                    generate_scene(world, camera, scenario, objects, training_scene_seed(config.seed, scene_counter))
+                    scene_counter += 1
+                    executor.attach()
+                    maps, failures = executor.observe(), 0
+                obs = executor.observation(maps)
+                grasp = method.act(obs, explore=True)
+                outcome = executor.execute(grasp, maps)
+                attempt = outcome.attempt
+                method.record(attempt, obs, executor.observation(outcome.after))
+                stats = method.update()
+                done += 1
+                failures = 0 if attempt.g else failures + 1
+                maps = outcome.next
+                at = {"grasps_done": done, "scene_counter": scene_counter, "stage_index": stage_index}
+                row = {
+                    "stage": stage.objects,
+                    "scenario": scenario.name,
+                    "g": attempt.g,
+                    "explored": bool(getattr(method, "last_explored", False)),
+                    "outcome": attempt.outcome,
+                    "deg_union": attempt.deg_union,
+                    "deg_hw": attempt.deg_hw,
+                    "feedback": method.label(attempt),
+                }
+                if learned(row, stats, at):
+                    return at
+    return {**position, "grasps_done": done, "scene_counter": scene_counter, "stage_index": len(config.stages) - 1}
+
+
+def _learn_offline(method, config: TrainConfig, position: dict, learned, workers: int) -> dict:
+    """Learn from training scenes played apart (bench/collect.py), one grasp at a time in scene
+    order; a resumed run plays its checkpoint's scene again and skips the grasps already learned."""
+    done, index, skip = position["grasps_done"], position["scene_counter"], position["scene_offset"]
+    at = dict(position)
+    offset = 0
+    with Collectors(config, workers) as collectors:
+        for stage_index, stage in enumerate(config.stages):
+            stage_end = offset + stage.grasps
+            offset = stage_end
+            if done >= stage_end:
+                continue
+            first_skip = skip
+
+            def budget_left(stage_end=stage_end, first_skip=first_skip) -> int:
+                return stage_end - done + first_skip  # noqa: B023 (the count learned so far, read when asked)
+
+            scenes = collectors.scenes(stage.objects, lambda i, stage=stage: _scenario_of(stage, i), index, budget_left)
+            try:
+                for index, grasps in scenes:
+                    for j in range(skip, len(grasps)):
+                        grasp = grasps[j]
+                        method.learn_from(grasp.pop("sample"))
+                        stats = method.update()
+                        done += 1
+                        at_end = done == stage_end
+                        at = {
+                            "grasps_done": done,
+                            "scene_counter": index + 1 if at_end else index,
+                            "scene_offset": 0 if at_end else j + 1,
+                            "stage_index": stage_index,
+                        }
+                        row = {
+                            "stage": stage.objects,
+                            "scenario": _scenario_of(stage, index),
+                            "explored": True,
+                            **grasp,
+                        }
+                        if learned(row, stats, at):
+                            return at
+                        if at_end:
+                            break
+                    skip = 0
+                    if done >= stage_end:
+                        break
+            finally:
+                scenes.close()
+            index, skip = at["scene_counter"], at["scene_offset"]
+    return at
+
+
+def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: list[dict], log_path: Path) -> None:
+    meta = {"train_config": asdict(config), **position, "budget": config.budget}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = log_path.with_name(log_path.name + ".tmp")
     pd.DataFrame(log_rows).to_parquet(tmp, index=False)
@@ -311,9 +380,9 @@ def _plot_curve(log: pd.DataFrame, path: Path, config: TrainConfig, window: int 
     plt.close(fig)
 
 
-def load_trained(results: Path, config: TrainConfig, world: World | None = None):
+def load_trained(results: Path, config: TrainConfig):
     """The trained method for this configuration, from its final checkpoint."""
-    method = build_method(config, world)
+    method = build_method(config)
     meta = method.load(final_checkpoint(results, config))
     _check_meta(meta, config)
     return method

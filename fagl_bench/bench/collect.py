@@ -1,0 +1,179 @@
+"""Training scenes played apart from the learner, for methods whose data does not depend on their policy.
+
+FC-GQ-CNN trains on analytic labels of sampled grasps, and the grasps that advance its training
+scenes are uniform over part pixels (Dex-Net's offline data set): a training scene's grasps,
+outcomes and labelled crops depend only on the training seed and the scene's index. So a
+`SceneCollector` (one world, one physics client, a copy of the method for its sampling) plays
+whole training scenes, in this process or in `--workers N` spawned processes, and the learner
+takes the scenes back in index order and learns from their grasps one at a time, exactly as if
+it had played them itself: a training with workers ends with the weights of the serial one.
+
+A scene's random streams are seeded by (training seed, scene index), so a training resumed in the
+middle of a scene plays that scene again and skips the grasps it had already learned from.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict
+
+import numpy as np
+
+from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.sim.antipodal import AnalyticLabeller
+from fagl_bench.sim.camera import Camera
+from fagl_bench.sim.objects import load_object_set
+from fagl_bench.sim.rss import RestorativeExecutor
+from fagl_bench.sim.scenes import generate_scene, load_scenario
+from fagl_bench.sim.world import World
+
+MAX_FAILURES = 10  # a training scene is redrawn after this many failures in a row
+
+
+def training_scene_seed(seed: int, index: int) -> int:
+    """The scene seed of training scene `index` of training seed `seed` (below the test seeds)."""
+    return (seed * 100_003 + index) % TEST_SEED_BASE
+
+
+class SceneCollector:
+    """Plays training scenes of an offline-data method: (stage, index, cap) -> its grasps."""
+
+    def __init__(self, config):
+        from fagl_bench.bench.train import build_method
+
+        self.config = config
+        self.world = World(DEFAULT_WORLD)
+        self.camera = Camera(self.world.config.camera)
+        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.method = build_method(config)
+        self.labeller = AnalyticLabeller(self.world, self.method.context.gripper)
+
+    def play(self, objects: str, scenario: str, index: int, cap: int) -> list[dict]:
+        """Up to `cap` grasps of training scene `index`: each the attempt's outcome and the sample."""
+        world, executor, method = self.world, self.executor, self.method
+        generate_scene(
+            world,
+            self.camera,
+            load_scenario(scenario),
+            load_object_set(objects),
+            training_scene_seed(self.config.seed, index),
+        )
+        executor.attach()
+        maps = executor.observe()
+        rng = np.random.default_rng([self.config.seed, index, 0xC011EC7])
+        grasps, failures = [], 0
+        while len(grasps) < cap and world.parts_in_workspace() and failures < MAX_FAILURES:
+            obs = executor.observation(maps)
+            sample = method.labelled_sample(obs, self.labeller, rng)
+            outcome = executor.execute(method.training_grasp(obs, rng), maps)
+            attempt = outcome.attempt
+            grasps.append(
+                {
+                    "g": attempt.g,
+                    "outcome": attempt.outcome,
+                    "deg_union": attempt.deg_union,
+                    "deg_hw": attempt.deg_hw,
+                    "feedback": method.label(attempt),
+                    "sample": sample,
+                }
+            )
+            failures = 0 if attempt.g else failures + 1
+            maps = outcome.next
+        return grasps
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class Collectors:
+    """Where training scenes are played: here (workers = 1) or in `workers` spawned processes that
+    live for the whole training; `scenes` hands out the scenes of one stage in index order."""
+
+    def __init__(self, config, workers: int = 1):
+        self.config, self.workers = config, workers
+        self._here: SceneCollector | None = None
+        self._pool = None
+        if workers == 1:
+            self._here = SceneCollector(config)
+        else:
+            self._pool = ProcessPoolExecutor(
+                workers,
+                mp_context=multiprocessing.get_context("spawn"),  # no forked copies of torch's or Bullet's threads
+                initializer=_init_worker,
+                initargs=(asdict(config),),
+            )
+
+    def scenes(
+        self, objects: str, scenario_of: Callable[[int], str], first: int, cap: Callable[[], int]
+    ) -> Iterator[tuple[int, list[dict]]]:
+        """(index, grasps) of training scenes first, first + 1, ...; `cap()` is the learner's budget
+        left when a scene is handed out (a bound: a scene's first grasps do not depend on it)."""
+        if self._here is not None:
+            for index in range(first, 2**62):
+                yield index, self._here.play(objects, scenario_of(index), index, cap())
+            return
+
+        # Scenes are handed out whenever a worker is free (their lengths vary tenfold: a long
+        # cluttered scene must not idle the other workers), up to `lookahead` scenes ahead of the
+        # learner. A scene's cap is the budget left less the grasps of the scenes already played
+        # ahead of it: the learner cannot need more of it, so little is played in vain at the end.
+        lookahead = 4 * self.workers
+        pending: dict[int, Future] = {}  # index -> future, handed out and not yet yielded
+        head = next_index = first
+
+        def played_ahead() -> int:
+            return sum(len(f.result()[1]) for f in pending.values() if f.done())
+
+        def fill() -> None:
+            nonlocal next_index
+            while sum(not f.done() for f in pending.values()) < self.workers and len(pending) < lookahead:
+                bound = cap() - played_ahead()
+                if bound <= 0 and pending:
+                    return
+                index, next_index = next_index, next_index + 1
+                pending[index] = self._pool.submit(_play, objects, scenario_of(index), index, max(bound, 1))
+
+        try:
+            while True:
+                fill()
+                future = pending[head]
+                if not future.done():
+                    wait([f for f in pending.values() if not f.done()], return_when=FIRST_COMPLETED)
+                    continue
+                del pending[head]
+                head += 1
+                yield future.result()
+        finally:
+            for future in pending.values():
+                future.cancel()
+
+    def close(self) -> None:
+        if self._here is not None:
+            self._here.close()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def __enter__(self) -> Collectors:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
+
+
+_COLLECTOR: SceneCollector | None = None
+
+
+def _init_worker(config: dict) -> None:
+    global _COLLECTOR
+    import torch
+
+    from fagl_bench.bench.train import TrainConfig
+
+    torch.set_num_threads(1)  # the worker plays physics; the learner's process runs the net
+    _COLLECTOR = SceneCollector(TrainConfig(**config))
+
+
+def _play(objects: str, scenario: str, index: int, cap: int) -> tuple[int, list[dict]]:
+    return index, _COLLECTOR.play(objects, scenario, index, cap)
