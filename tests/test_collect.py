@@ -33,7 +33,7 @@ def assert_same_training(a, b):
     first, second = final_state(a), final_state(b)
     assert torch.equal(first["crops"], second["crops"]) and torch.equal(first["labels"], second["labels"])
     for name, weights in first["net"].items():
-        assert torch.allclose(weights, second["net"][name], atol=1e-6), name
+        assert torch.equal(weights, second["net"][name]), name  # bit for bit
 
 
 def test_a_training_scene_depends_only_on_its_index():

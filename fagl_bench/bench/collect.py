@@ -15,6 +15,7 @@ middle of a scene plays that scene again and skips the grasps it had already lea
 from __future__ import annotations
 
 import multiprocessing
+import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict
@@ -172,6 +173,7 @@ def _init_worker(config: dict) -> None:
     from fagl_bench.bench.train import TrainConfig
 
     torch.set_num_threads(1)  # the worker plays physics; the learner's process runs the net
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the learner's: it cancels the scenes
     _COLLECTOR = SceneCollector(TrainConfig(**config))
 
 

@@ -10,8 +10,9 @@ checkpoints stay in the results store, where `fagl-bench table` finds them.
 With `workers` = N > 1 the trainings left run N at a time first, each in its own process on one
 thread (the learners of the on-policy methods use their own grasps, so one training cannot be
 split; N trainings can run side by side), then the evaluations, each with N workers. Floating
-point sums depend on the thread count, so a network trained this way may differ in its last bits
-from one trained by `fagl-bench train` on two threads.
+point sums depend on the thread count, and an on-policy learner acts on its own outputs, so a
+network trained on one thread is a different draw from one trained by `fagl-bench train` on two
+(the same algorithm, another trajectory); each checkpoint records the thread count it used.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ class Job:
     def estimate_s(self, workers: int = 1) -> float:
         """Seconds of wall time; with `workers` > 1 a training's share of the parallel phase."""
         if self.kind == "train":
-            if workers > 1:
+            if workers > 1:  # its share of `workers` side by side
                 return TRAIN_S_PER_GRASP_ONE_CORE.get(self.config.method, 1.0) * self.config.budget / workers
             return TRAIN_S_PER_GRASP.get(self.config.method, 1.0) * self.config.budget
         c = self.config
@@ -98,8 +99,12 @@ def job_progress(job: Job, results: Path) -> float:
 
 def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1) -> float:
     """Seconds left: each job's estimate times its unfinished share, scaled by the measured speed
-    (actual / estimated seconds over the jobs this study has run so far)."""
-    return speed * sum(job.estimate_s(workers) * (1.0 - job_progress(job, results)) for job in jobs)
+    (actual / estimated seconds over the jobs this study has run so far). Trainings run side by
+    side while more than one is left (`run_study`)."""
+    left = {id(job): 1.0 - job_progress(job, results) for job in jobs}
+    trainings = sum(job.kind == "train" and left[id(job)] > 0 for job in jobs)
+    side_by_side = min(workers, trainings) if trainings > 1 else 1
+    return speed * sum(job.estimate_s(side_by_side) * left[id(job)] for job in jobs)
 
 
 def run_study(
@@ -153,17 +158,24 @@ def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[floa
     if report:
         report(f"training {len(trainings)} runs, {workers} at a time", remaining_s(jobs, results, 1.0, workers))
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
         running = {pool.submit(_train, asdict(j.config), str(results)): j for j in trainings}
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
                 job = running.pop(future)
-                future.result()  # a failed training stops the study here, with its error
+                future.result()  # a failed training stops the study (the running ones are saved)
                 if report:
                     progressed = estimated - sum(left(j) for j in running.values())
                     speed = (time.perf_counter() - t0) / max(progressed, 1e-9)
                     report(f"trained {job.name}", remaining_s(jobs, results, speed, workers))
+    except BaseException:
+        # Ctrl-C reaches the workers too: their trainings stop at once and keep their last
+        # checkpoint; the queued ones are not started
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown()
     return time.perf_counter() - t0, estimated
 
 

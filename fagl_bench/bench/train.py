@@ -196,6 +196,11 @@ def train(
     if latest.exists():
         meta = method.load(latest)
         _check_meta(meta, config)
+        if offline and "scene_offset" not in meta:
+            raise FaglError(
+                f"{latest} was written by an earlier version, whose training scenes are not "
+                "replayed this way; remove it (or use another --results) to train again"
+            )
         position.update({k: int(meta.get(k, 0)) for k in position})
         if log_path.exists():
             log_rows = pd.read_parquet(log_path).to_dict("records")[: position["grasps_done"]]
@@ -299,8 +304,12 @@ def _learn_offline(method, config: TrainConfig, position: dict, learned, workers
                 return stage_end - done + first_skip  # noqa: B023 (the count learned so far, read when asked)
 
             scenes = collectors.scenes(stage.objects, lambda i, stage=stage: _scenario_of(stage, i), index, budget_left)
+            empty = 0
             try:
                 for index, grasps in scenes:
+                    empty = 0 if grasps else empty + 1
+                    if empty >= 20:
+                        raise FaglError(f"20 training scenes in a row from scene {index - 19} had no part to grasp")
                     for j in range(skip, len(grasps)):
                         grasp = grasps[j]
                         method.learn_from(grasp.pop("sample"))
@@ -333,7 +342,9 @@ def _learn_offline(method, config: TrainConfig, position: dict, learned, workers
 
 
 def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: list[dict], log_path: Path) -> None:
-    meta = {"train_config": asdict(config), **position, "budget": config.budget}
+    import torch
+
+    meta = {"train_config": asdict(config), **position, "budget": config.budget, "threads": torch.get_num_threads()}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = log_path.with_name(log_path.name + ".tmp")
     pd.DataFrame(log_rows).to_parquet(tmp, index=False)
