@@ -76,7 +76,8 @@ class FaglMethod(AffordanceAgent):
     def update(self) -> dict[str, float]:
         if len(self.replay) < self.config.dqn.batch:  # learning starts once the buffer holds B samples
             return {}
-        return self.dqn.update(self.replay, to_tensors)
+        steps = [self.dqn.update(self.replay, to_tensors) for _ in range(self.config.dqn.updates_per_grasp)]
+        return {**steps[-1], "loss": float(np.mean([s["loss"] for s in steps]))}
 
     def learner_state(self) -> dict:
         return {"dqn": self.dqn.state_dict(), "replay": self.replay.state_dict()}

@@ -10,6 +10,7 @@ from fagl_bench.bench.train import TrainConfig, checkpoint_dir, final_checkpoint
 from fagl_bench.cli import app
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.checkpoint import load_checkpoint
+from fagl_bench.learning.dqn import DQNConfig
 from fagl_bench.methods import MethodContext
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
@@ -165,3 +166,12 @@ def test_latency_command():
     assert result.exit_code == 0, result.output
     assert "median" in result.output and "threads" in result.output
     assert torch.get_num_threads() >= 1
+
+
+def test_updates_per_grasp_takes_that_many_gradient_steps(observations):
+    config = FaglConfig(net="lite", dqn=DQNConfig(batch=2, updates_per_grasp=3))
+    method = FaglMethod(MethodContext(seed=1), config)
+    for k, obs in enumerate(observations[:2]):
+        method.replay.add(obs.color, obs.depth, (100, 100 + k, k), 1.0)
+    stats = method.update()
+    assert method.dqn.updates == 3 and np.isfinite(stats["loss"])

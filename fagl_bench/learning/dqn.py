@@ -28,6 +28,7 @@ class DQNConfig:
     lr_decay: float = 0.9995  # multiplied into the learning rate after every update
     lr_min: float = 1e-4
     batch: int = 16
+    updates_per_grasp: int = 1  # gradient steps after each recorded grasp (the paper: one)
     tau: int = 3  # target-net refresh period, in updates
     gamma: float = 1.0
     bootstrap: bool = False  # H = 1: y = R
