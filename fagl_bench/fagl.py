@@ -34,6 +34,7 @@ class FaglConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998  # epsilon = max(0.5 * 0.9998^t, 0.1)
     epsilon_min: float = 0.1
+    explore_on_parts: bool = False  # random grasps on part cells instead of the whole workspace
     dqn: DQNConfig = field(default_factory=DQNConfig)
 
 

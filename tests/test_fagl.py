@@ -175,3 +175,12 @@ def test_updates_per_grasp_takes_that_many_gradient_steps(observations):
         method.replay.add(obs.color, obs.depth, (100, 100 + k, k), 1.0)
     stats = method.update()
     assert method.dqn.updates == 3 and np.isfinite(stats["loss"])
+
+
+def test_exploration_on_parts_draws_part_cells_only(observations):
+    config = FaglConfig(net="lite", epsilon_start=1.0, epsilon_min=1.0, explore_on_parts=True)
+    method = FaglMethod(MethodContext(seed=2), config)
+    obs = observations[0]
+    pixels = [method.act(obs, explore=True).pixel for _ in range(40)]
+    assert all(obs.depth[r, c] > 0.003 for r, c, _ in pixels)
+    assert (obs.depth > 0.003).mean() < 0.2  # a workspace-uniform draw would miss the part mostly

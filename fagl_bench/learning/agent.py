@@ -20,6 +20,8 @@ from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.types import Grasp, Observation
 
+PART_HEIGHT_M = 0.003  # a cell higher than this above the tray shows a part
+
 
 class AffordanceAgent:
     name = "agent"
@@ -50,7 +52,14 @@ class AffordanceAgent:
         n = obs.depth.shape[0]
         self.last_explored = explore and self.rng.random() < self.epsilon
         if self.last_explored:
-            row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
+            rows, cols = (
+                np.nonzero(obs.depth > PART_HEIGHT_M) if getattr(self.config, "explore_on_parts", False) else ((), ())
+            )
+            if len(rows):  # uniform over the cells that show a part
+                k = int(self.rng.integers(len(rows)))
+                row, col = int(rows[k]), int(cols[k])
+            else:  # uniform over the workspace (DESIGN.md 2)
+                row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
             angle = int(self.rng.integers(self.n_angles))
         else:
             q = self.affordance(obs)
