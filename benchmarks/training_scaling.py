@@ -1,6 +1,6 @@
 """FC-GQ-CNN training throughput with its training scenes played by 1 and 2 workers.
 
-    python benchmarks/training_scaling.py [--grasps 120]
+    python benchmarks/training_scaling.py [--grasps 100]
 
 FC-GQ-CNN's training data does not depend on its policy (bench/collect.py), so other processes
 can play its training scenes (scene, uniform grasp, RSS, 96 analytic labels) while this one
@@ -24,7 +24,7 @@ from fagl_bench.learning.checkpoint import load_checkpoint
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="FC-GQ-CNN training scaling with collection workers")
-    parser.add_argument("--grasps", type=int, default=120, help="grasps per stage (two stages)")
+    parser.add_argument("--grasps", type=int, default=100, help="grasps per stage (two stages)")
     args = parser.parse_args()
     config = TrainConfig("fcgqcnn", "quick", grasps=args.grasps, checkpoint_every=50)
     print(f"fcgqcnn, {config.budget} training grasps (blocks then seen), learner on {torch.get_num_threads()} threads")
