@@ -1,5 +1,7 @@
 """Training scenes played apart from the learner (FC-GQ-CNN): workers and resumes change nothing."""
 
+import multiprocessing
+
 import pandas as pd
 import pytest
 import torch
@@ -54,6 +56,7 @@ def test_a_training_scene_depends_only_on_its_index():
 
 def test_two_workers_train_exactly_the_serial_network(serial, tmp_path):
     result = train(CONFIG, tmp_path, workers=2)
+    assert not multiprocessing.active_children()  # scenes past the budget are not played out
     assert result.grasps == 12 and list(log_of(tmp_path)["stage"]) == ["blocks"] * 6 + ["seen"] * 6
     assert_same_training(serial, tmp_path)
 

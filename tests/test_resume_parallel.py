@@ -1,6 +1,7 @@
 """Runs that survive a kill, and scenes played by several processes (or Ray) with the serial rows."""
 
 import io
+import multiprocessing
 import os
 import signal
 import subprocess
@@ -63,6 +64,7 @@ def test_two_workers_give_the_serial_rows(tmp_path):
     parallel = run_benchmark(config, tmp_path / "parallel", workers=2).rows
     assert len(parallel) == 14
     assert comparable(parallel.to_dict("records")).equals(comparable(serial.to_dict("records")))
+    assert not multiprocessing.active_children()  # the scenes left in flight were not played out
 
 
 def test_ray_tasks_give_the_serial_rows(tmp_path):

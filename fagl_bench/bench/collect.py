@@ -14,14 +14,14 @@ middle of a scene plays that scene again and skips the grasps it had already lea
 
 from __future__ import annotations
 
-import multiprocessing
 import signal
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import asdict
 
 import numpy as np
 
+from fagl_bench.bench.workers import discard, spawn_pool
 from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
 from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.sim.camera import Camera
@@ -99,12 +99,7 @@ class Collectors:
         if workers == 1:
             self._here = SceneCollector(config)
         else:
-            self._pool = ProcessPoolExecutor(
-                workers,
-                mp_context=multiprocessing.get_context("spawn"),  # no forked copies of torch's or Bullet's threads
-                initializer=_init_worker,
-                initargs=(asdict(config),),
-            )
+            self._pool = spawn_pool(workers, _init_worker, (asdict(config),))
 
     def scenes(
         self, objects: str, scenario_of: Callable[[int], str], first: int, cap: Callable[[], int]
@@ -154,7 +149,7 @@ class Collectors:
         if self._here is not None:
             self._here.close()
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            discard(self._pool)  # scenes still being played are past the budget
 
     def __enter__(self) -> Collectors:
         return self

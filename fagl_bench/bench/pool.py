@@ -16,6 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, check_empty_scenes, scene_seeds
+from fagl_bench.bench.workers import discard, spawn_pool
 from fagl_bench.errors import FaglError
 
 _RUNNER: SceneRunner | None = None
@@ -85,13 +86,7 @@ def evaluate_parallel(
 def _local_scenes(
     config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address
 ) -> Iterator[tuple[int, list[dict]]]:
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    context = multiprocessing.get_context("spawn")  # no forked copies of torch's or Bullet's threads
-    pool = ProcessPoolExecutor(
-        workers, mp_context=context, initializer=_init_worker, initargs=(config, results, threads)
-    )
+    pool = spawn_pool(workers, _init_worker, (config, results, threads))
     try:
         # two scenes per worker in flight, so no worker idles while the oldest scene finishes
         pending = deque(pool.submit(_play, next(seeds), cap) for _ in range(2 * workers))
@@ -100,7 +95,7 @@ def _local_scenes(
             pending.append(pool.submit(_play, next(seeds), cap))
             yield result
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        discard(pool)  # the scenes still in flight are past the planned attempts
 
 
 def _ray_scenes(

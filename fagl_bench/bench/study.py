@@ -147,8 +147,9 @@ def _train(config: dict, results: str) -> None:
 def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[float, float]:
     """The trainings left, `workers` at a time in spawned processes, longest first; returns the
     phase's (wall seconds, estimated seconds) for the estimates that follow."""
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    from fagl_bench.bench.workers import discard, spawn_pool
 
     def left(job: Job) -> float:
         return job.estimate_s(workers) * (1.0 - job_progress(job, results))
@@ -158,22 +159,22 @@ def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[floa
     if report:
         report(f"training {len(trainings)} runs, {workers} at a time", remaining_s(jobs, results, 1.0, workers))
     t0 = time.perf_counter()
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    pool = spawn_pool(workers)
     try:
         running = {pool.submit(_train, asdict(j.config), str(results)): j for j in trainings}
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
                 job = running.pop(future)
-                future.result()  # a failed training stops the study (the running ones are saved)
+                future.result()  # a failed training stops the study, with its error
                 if report:
                     progressed = estimated - sum(left(j) for j in running.values())
                     speed = (time.perf_counter() - t0) / max(progressed, 1e-9)
                     report(f"trained {job.name}", remaining_s(jobs, results, speed, workers))
     except BaseException:
-        # Ctrl-C reaches the workers too: their trainings stop at once and keep their last
-        # checkpoint; the queued ones are not started
-        pool.shutdown(wait=True, cancel_futures=True)
+        # a failed training or Ctrl-C ends the study now: the trainings beside it keep their last
+        # checkpoint (every 50 grasps) and resume from it; the queued ones are not started
+        discard(pool)
         raise
     pool.shutdown()
     return time.perf_counter() - t0, estimated
