@@ -69,6 +69,9 @@ def main() -> None:
     with World(DEFAULT_WORLD) as world:
         for item in args.methods.split(","):
             name, seed = item.split(":")
+            if name == "fcgqcnn":  # 16 angle bins over 180 deg and its own depths: not this probe's grasps
+                print(f"  {item:10s} not probed (its grasps choose their depth and span 180 deg)")
+                continue
             config = TrainConfig(name, "quick", seed=int(seed))
             try:
                 method = load_trained(args.results, config)
