@@ -459,7 +459,7 @@ def reproduce(
     ablation, the three tables and the figures. Resumable: run it again to go on."""
     from fagl_bench.bench import study
     from fagl_bench.bench.store import ResultStore
-    from fagl_bench.bench.train import PROFILES, has_offline_data
+    from fagl_bench.bench.train import PROFILES, training_workers
     from fagl_bench.bench.train import train as train_method
 
     try:
@@ -488,7 +488,7 @@ def reproduce(
 
     def execute(job) -> None:
         if job.kind == "train":
-            train_method(job.config, results, workers=workers if has_offline_data(job.config.method) else 1)
+            train_method(job.config, results, workers=training_workers(job.config.method, workers))
         else:
             _run_with_progress(job.config, results, force=False, workers=workers)
 

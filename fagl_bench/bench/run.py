@@ -64,11 +64,11 @@ def run_benchmark(
     start = time.perf_counter()
     method = None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
-        from fagl_bench.bench.train import has_checkpoint, has_offline_data, load_trained, train
+        from fagl_bench.bench.train import has_checkpoint, load_trained, train, training_workers
 
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
-            collectors = workers if has_offline_data(config.method) and not ray_address else 1
+            collectors = 1 if ray_address else training_workers(config.method, workers)
             train(train_config, results, on_grasp=on_train_grasp, workers=collectors)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config)

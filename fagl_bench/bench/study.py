@@ -131,7 +131,7 @@ def run_study(
         t0 = time.perf_counter()
         execute(job)
         spent += time.perf_counter() - t0
-        estimated += job.estimate_s(workers) * share
+        estimated += job.estimate_s() * share  # a job run here runs alone
     return time.perf_counter() - start
 
 

@@ -155,6 +155,12 @@ def has_offline_data(method: str) -> bool:
     return bool(getattr(getattr(importlib.import_module(module), attr), "offline_data", False))
 
 
+def training_workers(method: str, workers: int) -> int:
+    """The workers a training of `method` can use when `workers` are at hand: all of them for an
+    offline-data method, one for a method that learns from its own grasps."""
+    return workers if has_offline_data(method) else 1
+
+
 def build_method(config: TrainConfig):
     options = method_config(config.method, config.net, config.delta, config.profile)
     return make_method(config.method, MethodContext(seed=config.seed), options)
