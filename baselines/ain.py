@@ -32,12 +32,11 @@ from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import resnet
 from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
-from fagl_bench.learning.rotations import angles_of, pad_to_diagonal, rotate, rotate_pixel
+from fagl_bench.learning.rotations import N_ROTATIONS, angles_of, pad_to_diagonal, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
 from fagl_bench.quality import binarize
 from fagl_bench.types import Attempt, Observation
 
-N_ROTATIONS = 16
 UNGRASPABLE, GRASPABLE, BACKGROUND, IGNORE = 0, 1, 2, -100
 
 

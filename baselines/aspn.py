@@ -14,9 +14,9 @@ is not public; assumed here:
   is available but learned worse on the quick budget (single / seen GSR 0.33 against 0.57 with
   the squared error): failures push down the logits of the grasps tried, while every untried
   grasp stays at p = 0.5, so the argmax keeps choosing untried, mostly empty cells;
-- training shares FAGL's harness so the comparison isolates the method: the same budget and
-  stages, epsilon-greedy exploration, prioritized replay, rotation augmentation, RSS execution
-  (DEG is measured for the tables but never enters ASPN's labels).
+- training shares FAGL's learner (`learning/dqn_agent.py`) so the comparison isolates the
+  method: the same budget and stages, epsilon-greedy exploration, prioritized replay, rotation
+  augmentation, RSS execution (DEG is measured for the tables but never enters ASPN's labels).
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.backbones import resnet
 from fagl_bench.learning.dqn import DQNConfig
+from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
 from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, _pair
 from fagl_bench.types import Attempt
 
@@ -60,11 +60,11 @@ class AffordanceSpaceNet(nn.Module):
 
 
 @dataclass(frozen=True)
-class AspnConfig(FaglConfig):
+class AspnConfig(DqnAgentConfig):
     dqn: DQNConfig = field(default_factory=lambda: DQNConfig(loss="mse"))
 
 
-class AspnMethod(FaglMethod):
+class AspnMethod(DqnAgent):
     name = "aspn"
 
     def __init__(self, context, config: AspnConfig | None = None):

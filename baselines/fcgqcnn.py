@@ -38,6 +38,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
+from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.learning.agent import AffordanceAgent
 from fagl_bench.learning.rotations import crop, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
@@ -48,7 +49,6 @@ N_DEPTH_BINS = 16
 CROP_PX = 46
 STRIDE = 4
 HEIGHT_SCALE_M = 0.02
-OBJECT_HEIGHT_M = 0.003
 
 
 @contextmanager
@@ -128,7 +128,6 @@ def angle_of(index) -> float:
 class FcGqcnnMethod(AffordanceAgent):
     name = "fcgqcnn"
     n_angles = N_ANGLE_BINS
-    offline_data = True  # its training scenes do not depend on its policy (bench/collect.py)
 
     def __init__(self, context: MethodContext, config: FcGqcnnConfig | None = None):
         config = config or FcGqcnnConfig()
@@ -187,7 +186,7 @@ class FcGqcnnMethod(AffordanceAgent):
     def training_grasp(self, obs: Observation, rng: np.random.Generator) -> Grasp:
         """The grasp that advances a training scene: uniform over part pixels, any angle bin."""
         size = obs.depth.shape[0]
-        rows, cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
+        rows, cols = np.nonzero(obs.depth > PART_HEIGHT_M)
         if len(rows) == 0:
             rows, cols = np.array([rng.integers(size)]), np.array([rng.integers(size)])
         k = int(rng.integers(len(rows)))
@@ -227,7 +226,7 @@ class FcGqcnnMethod(AffordanceAgent):
         """Sampled grasps (mostly on part pixels) with their depth, for analytic labelling."""
         cfg, size = self.config, obs.depth.shape[0]
         depths = depth_bins(obs.depth, self.context.gripper.min_tip_height_m)
-        on_rows, on_cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
+        on_rows, on_cols = np.nonzero(obs.depth > PART_HEIGHT_M)
         out = []
         for _ in range(cfg.candidates_per_grasp):
             if len(on_rows) and rng.random() < cfg.on_part_fraction:

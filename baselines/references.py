@@ -14,11 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.types import Attempt, Grasp, Observation
-
-OBJECT_HEIGHT_M = 0.003  # a heightmap cell higher than this shows a part
 
 
 class _Reference:
@@ -38,18 +37,18 @@ class _Reference:
     def update(self) -> dict[str, float]:
         return {}
 
-    def save(self, path: Path) -> None:
-        path.write_text(json.dumps({"method": self.name}))
+    def save(self, path: Path, meta: dict | None = None) -> None:
+        path.write_text(json.dumps({"method": self.name, "meta": meta or {}}))
 
-    def load(self, path: Path) -> None:
-        json.loads(path.read_text())
+    def load(self, path: Path) -> dict:
+        return json.loads(path.read_text()).get("meta", {})
 
 
 class RandomMethod(_Reference):
     name = "random"
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
-        rows, cols = np.nonzero(obs.depth > OBJECT_HEIGHT_M)
+        rows, cols = np.nonzero(obs.depth > PART_HEIGHT_M)
         if len(rows) == 0:  # nothing visible: anywhere in the workspace
             n = obs.depth.shape[0]
             row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
@@ -66,7 +65,7 @@ class _Candidate:
 
 
 class OracleMethod(_Reference):
-    """Privileged analytic antipodal grasp choice (DESIGN.md 4, references)."""
+    """Privileged analytic antipodal grasp choice (docs/design.md 7.14)."""
 
     name = "oracle"
     unique_angles = N_ANGLES // 2  # parallel jaws are symmetric: 0..160 deg covers them all

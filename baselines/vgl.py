@@ -34,11 +34,10 @@ from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import densenet
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
-from fagl_bench.learning.rotations import angles_of, pad_to_diagonal, rotate
+from fagl_bench.learning.rotations import N_ROTATIONS, angles_of, pad_to_diagonal, rotate
 from fagl_bench.methods import MethodContext
 from fagl_bench.types import Attempt, Observation
 
-N_ROTATIONS = 16
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 DEPTH_MEAN_M, DEPTH_STD_M = 0.01, 0.03  # VPG's depth normalisation

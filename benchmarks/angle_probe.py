@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.bench.train import TrainConfig, load_trained
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import load_trained
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.camera import Camera, observe

@@ -16,7 +16,8 @@ import numpy as np
 import torch
 
 from fagl_bench.bench.latency import measure_latency
-from fagl_bench.bench.train import TrainConfig, train
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import train
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.methods import MethodContext

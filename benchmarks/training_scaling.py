@@ -18,7 +18,8 @@ from pathlib import Path
 
 import torch
 
-from fagl_bench.bench.train import TrainConfig, final_checkpoint, train
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import final_checkpoint, train
 from fagl_bench.learning.checkpoint import load_checkpoint
 
 

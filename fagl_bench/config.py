@@ -85,7 +85,7 @@ class CameraConfig:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    """Fixed physics settings (DESIGN.md 3.11); all of them go into each run's manifest."""
+    """Fixed physics settings (docs/design.md 3.4); all of them go into each run's manifest."""
 
     time_step_s: float = 1.0 / 240.0
     solver_iterations: int = 150
@@ -117,3 +117,7 @@ DEFAULT_WORLD = WorldConfig()
 
 # Seeds: training scenes draw from [0, TEST_SEED_BASE); evaluation scenes from TEST_SEED_BASE up.
 TEST_SEED_BASE = 1_000_000
+
+# A heightmap cell higher than this above the tray floor shows a part (what methods may read
+# from the depth image alone: random's and FC-GQ-CNN's sampling, exploration on part cells).
+PART_HEIGHT_M = 0.003

@@ -9,7 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.bench.episode import PROTOCOL, Episode
+from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
 from fagl_bench.methods import N_ANGLES
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.sim.camera import Camera
@@ -37,8 +38,9 @@ class RestorativeGraspEnv(gym.Env):
     that destroyed the scene beyond the tolerance, r + A_hat otherwise.
 
     ## Episode End
-    Terminated when no part is left in the workspace; truncated after 10 failed grasps in a row.
-    Each episode is a fresh scene drawn from training seeds by ``self.np_random``.
+    Terminated when no part is left in the workspace; truncated after 10 failed grasps in a row
+    (the evaluation protocol's episode, `fagl_bench.bench.episode`). Each episode is a fresh scene
+    drawn from training seeds (below the test seeds) by ``self.np_random``.
 
     ## Info
     ``g``, ``outcome``, ``deg_union``, ``deg_hw``, ``adg``, ``adg_hat`` of the last grasp.
@@ -70,46 +72,41 @@ class RestorativeGraspEnv(gym.Env):
         self.action_space = spaces.MultiDiscrete([n, n, N_ANGLES])
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(DEFAULT_WORLD.camera)
-        self.executor = RestorativeExecutor(
-            self.world, self.camera, feedback_config=FeedbackConfig(delta=delta), deg_norm=deg_norm
-        )
-        self._maps = None
-        self._failures = 0
+        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.labels = FeedbackConfig(delta=delta, deg_norm=deg_norm)
+        self._episode: Episode | None = None
 
     def _obs(self) -> dict:
-        return {"color": self._maps.color.copy(), "depth": self._maps.depth.copy()}
+        maps = self._episode.maps
+        return {"color": maps.color.copy(), "depth": maps.depth.copy()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        scene_seed = int(self.np_random.integers(0, 1_000_000))  # training seeds only
+        scene_seed = int(self.np_random.integers(0, TEST_SEED_BASE))  # training seeds only
         generate_scene(self.world, self.camera, self.scenario, self.objects, scene_seed)
-        self.executor.attach()
-        self._maps = self.executor.observe()
-        self._failures = 0
+        self._episode = Episode(self.executor, protocol=PROTOCOL)
         return self._obs(), {"scene_seed": scene_seed}
 
     def step(self, action):
         row, col, angle = (int(a) for a in action)
-        grasp = self.executor.grasp_at(self._maps, row, col, angle, N_ANGLES)
-        outcome = self.executor.execute(grasp, self._maps)
-        attempt = outcome.attempt
-        self._maps = outcome.next
-        self._failures = 0 if attempt.g else self._failures + 1
-        terminated = not self.world.parts_in_workspace()
-        truncated = not terminated and self._failures >= 10
+        episode = self._episode
+        attempt = episode.step(self.executor.grasp_at(episode.maps, row, col, angle, N_ANGLES)).attempt
+        label = self.labels.label(attempt)
+        terminated = episode.cleared
+        truncated = not terminated and episode.given_up
         info = {
             "g": attempt.g,
             "outcome": attempt.outcome,
-            "deg_union": attempt.deg_union,
-            "deg_hw": attempt.deg_hw,
-            "adg": attempt.adg,
-            "adg_hat": attempt.adg_hat,
+            "deg_union": attempt.deg.union,
+            "deg_hw": attempt.deg.hw,
+            "adg": label.adg,
+            "adg_hat": label.adg_hat,
         }
-        return self._obs(), float(attempt.feedback), terminated, truncated, info
+        return self._obs(), float(label.feedback), terminated, truncated, info
 
     def render(self):
-        if self.render_mode == "rgb_array" and self._maps is not None:
-            return self._maps.color.copy()
+        if self.render_mode == "rgb_array" and self._episode is not None:
+            return self._episode.maps.color.copy()
         return None
 
     def close(self):

@@ -9,5 +9,9 @@ class ObjectSetError(FaglError):
     """An unknown object set, a missing folder, or a file that is not a usable mesh."""
 
 
+class ObjectSetWarning(UserWarning):
+    """A file in a user's folder that is skipped (not a usable part); its message is one line."""
+
+
 class ScenarioError(FaglError):
     """An unknown scenario, a malformed scenario file, or a scene that cannot be built."""

@@ -2,8 +2,9 @@
 
 A method sees observations only (color and depth heightmaps) and proposes grasps; the harness
 executes them with the restorative manipulation and hands back the Attempt. A new method is one
-module and one line in `REGISTRY`. Only a method marked `privileged` (the oracle reference) is
-given the world, to read the simulator's true geometry.
+module and one `register` line below: its entry holds its class, its config class and the
+training defaults the harness applies to it. Only a method marked `privileged` (the oracle
+reference) is given the world, to read the simulator's true geometry.
 """
 
 from __future__ import annotations
@@ -21,10 +22,17 @@ from fagl_bench.sim.gripper import GripperConfig
 from fagl_bench.types import Attempt, Grasp, Observation
 
 N_ANGLES = 18  # rotation channels: one per 20 degrees over 360 (the paper's C = 18)
+NETS = ("lite", "paper")  # every learned method's network: a small backbone (CPU default) or as published
 
 
 class Method(Protocol):
+    """What the harness calls (docs/design.md 6.5). Learned methods also have `epsilon`,
+    `last_explored` and `label(attempt) -> float` (the feedback their samples carry, logged while
+    training); a policy-free learner (`offline_data`) has `training_grasp`, `labelled_sample` and
+    `learn_from` instead of `record` (bench/collect.py)."""
+
     name: str
+    context: MethodContext
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         """Choose a grasp for this observation (exploring while training)."""
@@ -35,15 +43,21 @@ class Method(Protocol):
         ...
 
     def update(self) -> dict[str, float]:
-        """One learning step; returns named losses or statistics."""
+        """One learning step (or none, before learning starts); returns named losses or statistics."""
         ...
 
-    def save(self, path: Path) -> None: ...
+    def save(self, path: Path, meta: dict | None = None) -> None:
+        """Write a checkpoint of the whole learner state with the run's metadata."""
+        ...
 
-    def load(self, path: Path) -> None: ...
+    def load(self, path: Path) -> dict:
+        """Restore the learner state from a checkpoint; returns the metadata saved with it."""
+        ...
 
-    # optional: `begin_scene(scene_seed)` is called before each evaluation scene, so a method can
-    # make its choices on a scene depend on that scene alone (reseed, clear per-scene memory)
+    def begin_scene(self, scene_seed: int) -> None:
+        """Called before each evaluation scene, so a method's choices on a scene depend on that
+        scene alone (reseed, clear the retry memory)."""
+        ...
 
 
 @dataclass
@@ -105,82 +119,103 @@ class RetryMemory:
 
 @dataclass(frozen=True)
 class MethodSpec:
+    """Everything about a method in one place: how to build it, its hyperparameters' class, what
+    it sees and learns from, and the training defaults the harness applies to it."""
+
     name: str
-    target: str  # "module:Class"
+    target: str  # "module:Class" of the method
     description: str
     inputs: str  # "RGB", "depth", "RGB-D", "simulator state"
     feedback: str  # what its samples are labelled with
-    learned: bool
-    privileged: bool = False
+    config: str | None = None  # "module:Class" of its hyperparameters; None: it does not learn
+    tolerance: bool = False  # its labels follow a destruction tolerance C x delta (train --delta)
+    explores: bool = False  # epsilon-greedy training grasps that follow the profile's schedule
+    offline_data: bool = False  # training data independent of its policy: workers may play its scenes
+    privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
+
+    @property
+    def learned(self) -> bool:
+        return self.config is not None
+
+    def make_config(self, net: str = "lite", delta: float = 1.0, epsilon_decay: float | None = None):
+        """Its hyperparameters for a net, a tolerance scale and an exploration schedule."""
+        if self.config is None:
+            raise FaglError(f"'{self.name}' does not learn; it has no training options")
+        options: dict = {"net": net}
+        if self.tolerance:
+            options["delta"] = delta
+        if self.explores and epsilon_decay is not None:
+            options["epsilon_decay"] = epsilon_decay
+        return _load(self.config)(**options)
+
+    def make(self, seed: int = 0, config: object | None = None, world: object | None = None) -> Method:
+        """Build the method; only a privileged one is handed the world."""
+        return self.build(MethodContext(seed=seed, world=world), config)
 
     def build(self, context: MethodContext, config: object | None = None) -> Method:
-        module, attr = self.target.split(":")
-        cls = getattr(importlib.import_module(module), attr)
+        if not self.privileged:
+            context = MethodContext(context.seed, context.workspace, context.gripper, world=None)
+        cls = _load(self.target)
         return cls(context) if config is None else cls(context, config)
 
+    def training_workers(self, workers: int) -> int:
+        """The processes a training of this method can use when `workers` are at hand: all of
+        them if its training data is policy-free, one if it learns from its own grasps."""
+        return workers if self.offline_data else 1
 
-REGISTRY: dict[str, MethodSpec] = {
-    spec.name: spec
-    for spec in (
-        MethodSpec(
-            "random",
-            "baselines.references:RandomMethod",
-            "uniform over object pixels and the 18 angles (the floor)",
-            "depth",
-            "none",
-            False,
-        ),
-        MethodSpec(
-            "fagl",
-            "fagl_bench.fagl:FaglMethod",
-            "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)",
-            "RGB-D",
-            "ADG-augmented (Eq. 9)",
-            True,
-        ),
-        MethodSpec(
-            "vgl",
-            "baselines.vgl:VglMethod",
-            "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD",
-            "RGB-D",
-            "binary (success)",
-            True,
-        ),
-        MethodSpec(
-            "ain",
-            "baselines.ain:AinMethod",
-            "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels",
-            "RGB",
-            "binary, corrective relabelling",
-            True,
-        ),
-        MethodSpec(
-            "aspn",
-            "baselines.aspn:AspnMethod",
-            "ASPN-style: one pass from RGB to an affordance over (position, angle)",
-            "RGB",
-            "binary (success)",
-            True,
-        ),
-        MethodSpec(
-            "fcgqcnn",
-            "baselines.fcgqcnn:FcGqcnnMethod",
-            "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4",
-            "depth",
-            "analytic antipodal labels",
-            True,
-        ),
-        MethodSpec(
-            "oracle",
-            "baselines.references:OracleMethod",
-            "analytic antipodal choice on the true geometry (the ceiling)",
-            "simulator state",
-            "none",
-            False,
-            privileged=True,
-        ),
-    )
-}
+
+def _load(target: str):
+    module, attr = target.split(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+REGISTRY: dict[str, MethodSpec] = {}
+
+
+def register(spec: MethodSpec) -> MethodSpec:
+    """Add a method to the registry (a new method is one module and one `register` line)."""
+    if spec.name in REGISTRY:
+        raise ValueError(f"a method named '{spec.name}' is already registered")
+    REGISTRY[spec.name] = spec
+    return spec
+
+
+register(MethodSpec(
+    "random", "baselines.references:RandomMethod",
+    "uniform over object pixels and the 18 angles (the floor)", "depth", "none",
+))
+register(MethodSpec(
+    "fagl", "fagl_bench.fagl:FaglMethod",
+    "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
+    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True,
+))
+register(MethodSpec(
+    "vgl", "baselines.vgl:VglMethod",
+    "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD", "RGB-D", "binary (success)",
+    config="baselines.vgl:VglConfig", explores=True,
+))
+register(MethodSpec(
+    "ain", "baselines.ain:AinMethod",
+    "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels", "RGB",
+    "binary, corrective relabelling",
+    config="baselines.ain:AinConfig", explores=True,
+))
+register(MethodSpec(
+    "aspn", "baselines.aspn:AspnMethod",
+    "ASPN-style: one pass from RGB to an affordance over (position, angle)", "RGB", "binary (success)",
+    config="baselines.aspn:AspnConfig", explores=True,
+))
+register(MethodSpec(
+    "fcgqcnn", "baselines.fcgqcnn:FcGqcnnMethod",
+    "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4", "depth",
+    "analytic antipodal labels",
+    config="baselines.fcgqcnn:FcGqcnnConfig", offline_data=True,
+))
+register(MethodSpec(
+    "oracle", "baselines.references:OracleMethod",
+    "analytic antipodal choice on the true geometry (the ceiling)", "simulator state", "none",
+    privileged=True,
+))
 
 
 def method_spec(name: str) -> MethodSpec:
@@ -191,7 +226,4 @@ def method_spec(name: str) -> MethodSpec:
 
 def make_method(name: str, context: MethodContext, config: object | None = None) -> Method:
     """Build a method by name; only a privileged method keeps the world in its context."""
-    spec = method_spec(name)
-    if not spec.privileged:
-        context = MethodContext(context.seed, context.workspace, context.gripper, world=None)
-    return spec.build(context, config)
+    return method_spec(name).build(context, config)

@@ -1,9 +1,14 @@
 """Grasp quality from images: DEG (Eq. 1), ADG (Eq. 2), discrete ADG (Eq. 8), feedback (Eq. 9).
 
 DEG compares Otsu binarizations of the color heightmaps before (I^-) and after (I^+) the
-restorative manipulation. Two normalizations are kept (DESIGN.md 3.1): `hw` divides the changed
-pixels by H x W as Eq. 1 does; `union` divides them by the pixels that are foreground in either
-image, a scale-free value that is 0 when nothing moved and the default that drives feedback.
+restorative manipulation. Two normalizations are kept (docs/design.md 7.1): `hw` divides the
+changed pixels by H x W as Eq. 1 does; `union` divides them by the pixels that are foreground in
+either image, a scale-free value that is 0 when nothing moved and the default that drives feedback.
+
+The executor only measures (an `Attempt` holds DEG under every normalization); labels are made
+here, in one place: `FeedbackConfig.label` turns an attempt into (DEG, ADG, A_hat, R) under one
+configuration. The harness labels its rows with the base tolerance C; FAGL labels its samples
+with its own C x delta through the same call.
 """
 
 from __future__ import annotations
@@ -13,7 +18,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-DEG_NORMS = ("union", "hw")
+from fagl_bench.types import DEG_NORMS, Attempt, Deg
+
+__all__ = ["DEG_NORMS", "Deg", "FeedbackConfig", "Label", "adg", "adg_hat", "binarize", "deg", "feedback"]
 ADG_STEPS = ("equation", "figure")
 OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black shadows below this
 
@@ -28,18 +35,6 @@ def binarize(color: np.ndarray, floor: int = OTSU_FLOOR) -> np.ndarray:
     gray = cv2.cvtColor(np.ascontiguousarray(color), cv2.COLOR_RGB2GRAY)
     otsu, _ = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     return gray > max(otsu, floor)
-
-
-@dataclass(frozen=True)
-class Deg:
-    hw: float  # Eq. 1 literally: changed pixels / (H * W)
-    union: float  # changed pixels / pixels foreground in either image
-    changed: int
-
-    def value(self, norm: str) -> float:
-        if norm not in DEG_NORMS:
-            raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
-        return self.hw if norm == "hw" else self.union
 
 
 def deg_from_binary(before: np.ndarray, after: np.ndarray) -> Deg:
@@ -87,16 +82,37 @@ def adg_hat(p: float, c: tuple[float, ...]) -> float:
 
 
 @dataclass(frozen=True)
+class Label:
+    """What one configuration makes of an attempt: the DEG it reads, A, A_hat and R."""
+
+    deg_norm: str
+    deg: float
+    adg: float
+    adg_hat: float
+    feedback: float
+
+
+@dataclass(frozen=True)
 class FeedbackConfig:
+    """Everything the labels of Eqs. 2, 8 and 9 depend on."""
+
     r: float = 1.0  # primary basic reward
     e: float = 0.5  # secondary basic reward
     n: int = 3
     delta: float = 1.0
     steps: str = "equation"
+    deg_norm: str = "union"  # which DEG drives A
 
     @property
     def c(self) -> tuple[float, ...]:
         return tolerance(self.n, self.delta, self.steps)
+
+    def label(self, attempt: Attempt) -> Label:
+        """A = 1 - P (Eq. 2), A_hat (Eq. 8) and R (Eq. 9) of a measured attempt."""
+        p = attempt.deg.value(self.deg_norm)
+        c = self.c
+        a, a_hat = adg(p), adg_hat(p, c)
+        return Label(self.deg_norm, p, a, a_hat, feedback(attempt.g, a, a_hat, c, self.r, self.e))
 
 
 def feedback(g: bool, a: float, a_hat: float, c: tuple[float, ...], r: float = 1.0, e: float = 0.5) -> float:

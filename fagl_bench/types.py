@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
+DEG_NORMS = ("union", "hw")
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,7 @@ class Grasp:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """How far every other part moved between O^- and O^+ (simulator truth, DESIGN.md 3.9)."""
+    """How far every other part moved between O^- and O^+ (simulator truth, docs/design.md 4.4)."""
 
     moved_mm: tuple[float, ...] = ()
     rotated_deg: tuple[float, ...] = ()
@@ -55,18 +56,29 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class Deg:
+    """DEG P of one restorative manipulation (Eq. 1) under each normalization (docs/design.md 7.1)."""
+
+    hw: float  # Eq. 1 literally: changed pixels / (H * W)
+    union: float  # changed pixels / pixels foreground in either image
+    changed: int
+
+    def value(self, norm: str) -> float:
+        if norm not in DEG_NORMS:
+            raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
+        return self.hw if norm == "hw" else self.union
+
+
+@dataclass(frozen=True)
 class Attempt:
-    """One executed restorative grasp: outcome, DEG under both normalizations, ADG, A_hat, R."""
+    """One executed restorative grasp as the harness measured it: the grasp flag g, the outcome,
+    DEG under every normalization, the simulator's truth and the cost. It carries no label: ADG,
+    discrete ADG and feedback are computed from it by `quality.FeedbackConfig.label`."""
 
     grasp: Grasp
     g: bool
     outcome: str
-    deg_hw: float
-    deg_union: float
-    deg_norm: str
-    adg: float
-    adg_hat: float
-    feedback: float
+    deg: Deg
     disturbance: Disturbance
     grasped_kind: str | None
     carried_out: bool

@@ -2,9 +2,9 @@ import numpy as np
 import torch
 
 from baselines.aspn import AffordanceSpaceNet, AspnMethod
-from fagl_bench.bench.train import method_config
-from fagl_bench.methods import REGISTRY, MethodContext, make_method
-from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
+from fagl_bench.methods import REGISTRY, MethodContext, make_method, method_spec
+from fagl_bench.types import Observation
+from tests.helpers import make_attempt
 
 
 def test_one_forward_pass_scores_every_angle_from_color_alone():
@@ -18,28 +18,11 @@ def test_one_forward_pass_scores_every_angle_from_color_alone():
 
 
 def test_aspn_labels_are_binary_and_it_acts_by_argmax():
-    method = make_method("aspn", MethodContext(seed=2), method_config("aspn"))
+    method = make_method("aspn", MethodContext(seed=2), method_spec("aspn").make_config())
     assert isinstance(method, AspnMethod) and method.dqn.config.loss == "mse"
 
     def attempt(g, p):
-        return Attempt(
-            Grasp(0, 0, 0, 0, pixel=(1, 2, 3)),
-            g,
-            "success" if g else "collision",
-            0.0,
-            p,
-            "union",
-            1 - p,
-            0,
-            0,
-            Disturbance(),
-            None,
-            g,
-            0,
-            0,
-            0,
-            0,
-        )
+        return make_attempt(g, deg_union=p, pixel=(1, 2, 3), outcome="success" if g else "collision")
 
     assert method.label(attempt(True, 0.9)) == 1.0  # however destructive: no ADG in its feedback
     assert method.label(attempt(False, 0.0)) == 0.0

@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from fagl_bench.bench.collect import SceneCollector
-from fagl_bench.bench.train import TrainConfig, checkpoint_dir, final_checkpoint, train
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import checkpoint_dir, final_checkpoint, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import load_checkpoint
 

@@ -14,16 +14,34 @@ def test_env_passes_the_gymnasium_checker():
 
 
 def test_env_is_registered_and_rewards_with_the_feedback():
+    from baselines.references import OracleMethod
+    from fagl_bench.methods import MethodContext
+    from fagl_bench.quality import adg_hat, tolerance
+    from fagl_bench.types import Observation
+
     env = gym.make(ENV_ID, scenario="single", objects="seen")
     try:
         obs, info = env.reset(seed=4)
         assert obs["color"].shape == (224, 224, 3) and obs["depth"].dtype == np.float32
-        rows, cols = np.nonzero(obs["depth"] > 0.003)
-        k = len(rows) // 2
-        obs, reward, terminated, truncated, info = env.step(np.array([rows[k], cols[k], 0]))
-        assert reward == (0.0 if not info["g"] else reward)
-        assert info["g"] or reward == 0.0
-        if info["g"]:
-            assert reward >= 0.5 and terminated  # the single part was carried out
+        assert 0 <= info["scene_seed"] < 1_000_000  # a training scene, never a test scene
+        oracle = OracleMethod(MethodContext(world=env.unwrapped.world))  # a grasp that lifts the part
+        row, col, angle = oracle.act(Observation(obs["color"], obs["depth"])).pixel
+        obs, reward, terminated, truncated, info = env.step(np.array([row, col, angle]))
+        assert info["g"] and terminated and not truncated  # the single part was carried out
+        assert info["adg"] == 1 - info["deg_union"] and info["adg_hat"] == adg_hat(info["deg_union"], tolerance())
+        assert reward == (1.0 + info["adg_hat"] if info["adg"] > 0.25 else 0.5)  # Eq. 9 with r = 1, e = 0.5
+        obs, info = env.reset(seed=5)
+        obs, reward, terminated, truncated, info = env.step(np.array([223, 0, 0]))  # the empty corner
+        assert not info["g"] and reward == 0.0 and not terminated
+    finally:
+        env.close()
+
+
+def test_env_truncates_after_the_protocol_failure_limit():
+    env = RestorativeGraspEnv(scenario="scattered", objects="seen")
+    try:
+        env.reset(seed=1)
+        ends = [env.step(np.array([223, 0, 0]))[2:4] for _ in range(10)]
+        assert ends[-1] == (False, True) and all(end == (False, False) for end in ends[:-1])
     finally:
         env.close()

@@ -6,7 +6,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.train import TrainConfig, checkpoint_dir, final_checkpoint, load_trained, train
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import checkpoint_dir, final_checkpoint, load_trained, train
 from fagl_bench.cli import app
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.checkpoint import load_checkpoint
@@ -15,7 +16,8 @@ from fagl_bench.methods import MethodContext
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
-from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
+from fagl_bench.types import Observation
+from tests.helpers import make_attempt
 
 from .test_cli import assert_one_line_error
 
@@ -93,24 +95,7 @@ def test_bf16_and_fp32_choose_the_same_grasp(trained, observations):
 
 def test_label_is_the_augmented_feedback_under_the_training_tolerance():
     def attempt(g, p):
-        return Attempt(
-            Grasp(0, 0, 0, 0, pixel=(1, 2, 3)),
-            g,
-            "success" if g else "no_contact",
-            p / 10,
-            p,
-            "union",
-            1 - p,
-            0,
-            0,
-            Disturbance(),
-            None,
-            g,
-            0,
-            0,
-            0,
-            0,
-        )
+        return make_attempt(g, deg_union=p, pixel=(1, 2, 3))
 
     base = FaglMethod(MethodContext(), FaglConfig(net="lite"))
     tight = FaglMethod(MethodContext(), FaglConfig(net="lite", delta=0.5))
@@ -161,11 +146,28 @@ def test_a_corrupt_checkpoint_gets_a_clear_error(tmp_path):
     assert_one_line_error(result, "not a readable fagl-bench checkpoint")
 
 
+def test_latency_times_the_decision():
+    import time
+
+    from fagl_bench.bench.latency import measure_latency
+
+    class Slow:  # a decision that takes 20 ms
+        def act(self, obs, explore=False):
+            time.sleep(0.02)
+
+    result = measure_latency("random", calls=50, method=Slow())
+    assert result.calls == 50 and 19.5 <= result.median_ms <= result.p90_ms < 60
+
+
 def test_latency_command():
+    import re
+
     result = CliRunner().invoke(app, ["latency", "--method", "fagl", "--calls", "50"])
     assert result.exit_code == 0, result.output
-    assert "median" in result.output and "threads" in result.output
-    assert torch.get_num_threads() >= 1
+    line = r"median ([\d.]+) ms, p90 ([\d.]+) ms per decision over (\d+) calls, (\d+) threads"
+    median, p90, calls, threads = re.search(line, result.output).groups()
+    assert 0 < float(median) <= float(p90) and int(calls) == 50 and int(threads) == torch.get_num_threads()
+    assert_one_line_error(CliRunner().invoke(app, ["latency", "--calls", "10"]), "at least 50")
 
 
 def test_updates_per_grasp_takes_that_many_gradient_steps(observations):

@@ -10,19 +10,18 @@ from torch import nn
 from baselines.ain import BACKGROUND, GRASPABLE, IGNORE, UNGRASPABLE, AinMethod, line_targets
 from baselines.fcgqcnn import CROP_PX, GQCNN, depth_bins
 from baselines.vgl import VGL_NETS, VglMethod, VglNet
-from fagl_bench.bench.train import TrainConfig, load_trained, method_config, train
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import load_trained, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.rotations import crop, rotate_pixel
-from fagl_bench.methods import REGISTRY, MethodContext, make_method
+from fagl_bench.methods import REGISTRY, MethodContext, make_method, method_spec
 from fagl_bench.sim.antipodal import AnalyticLabeller
-from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
+from fagl_bench.types import Attempt, Observation
+from tests.helpers import make_attempt
 
 
 def attempt(g: bool, pixel=(100, 120, 3)) -> Attempt:
-    return Attempt(
-        Grasp(0, 0, 0, 0, pixel=pixel), g, "success" if g else "no_contact", 0.0, 0.1, "union",
-        0.9, 0, 0, Disturbance(), None, g, 0, 0, 0, 0,
-    )  # fmt: skip
+    return make_attempt(g, deg_union=0.1, deg_hw=0.0, pixel=pixel)
 
 
 def scene_obs(row=60, col=150, size=40, height=0.03) -> Observation:
@@ -66,7 +65,7 @@ def test_vgl_rotation_round_trip_maps_a_pixel_back_to_where_it_came_from(net):
 
 
 def test_vgl_scores_16_rotations_and_trains_the_executed_and_symmetric_rotation():
-    method = make_method("vgl", MethodContext(seed=1), method_config("vgl"))
+    method = make_method("vgl", MethodContext(seed=1), method_spec("vgl").make_config())
     assert isinstance(method, VglMethod) and method.n_angles == 16
     obs = scene_obs()
     q = method.affordance(obs)
@@ -92,7 +91,7 @@ def test_vgl_scores_16_rotations_and_trains_the_executed_and_symmetric_rotation(
 
 
 def test_ain_corrective_relabelling_stores_the_post_release_image_with_the_executed_pose():
-    method = make_method("ain", MethodContext(seed=3), method_config("ain"))
+    method = make_method("ain", MethodContext(seed=3), method_spec("ain").make_config())
     assert isinstance(method, AinMethod)
     before, after = scene_obs(60, 150), scene_obs(62, 146)  # the part turned into the jaws and was put back
     method.record(attempt(True, (60, 150, 5)), before, after)
@@ -118,7 +117,7 @@ def test_ain_targets_are_the_turned_grasp_line_and_the_background():
 
 
 def test_ain_scores_16_turned_images_as_probabilities():
-    method = make_method("ain", MethodContext(seed=3), method_config("ain"))
+    method = make_method("ain", MethodContext(seed=3), method_spec("ain").make_config())
     q = method.affordance(scene_obs())
     assert q.shape == (16, 224, 224) and q.min() >= 0.0 and q.max() <= 1.0
     method.record(attempt(True, (60, 150, 5)), scene_obs(), scene_obs())
@@ -136,7 +135,7 @@ def test_fcgqcnn_analytic_labels_accept_the_short_side_and_reject_the_long_side(
     half = [0.05, 0.015, 0.015]  # a 100 mm x 30 mm bar: wider than the 85 mm jaws along X
     body = c.createMultiBody(0.1, c.createCollisionShape(p.GEOM_BOX, halfExtents=half), -1, [0, 0, 0.015])
     world.parts[body] = load_object_set("blocks").kinds[0]
-    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_spec("fcgqcnn").make_config())
     labeller = AnalyticLabeller(world)
     row, col = method.context.workspace.pixel_of(0.0, 0.0)
     across_short = method.grasp(int(row), int(col), 8, 0.008)  # bin 8 of 16 over 180 deg: 90 deg
@@ -159,7 +158,7 @@ def test_fcgqcnn_depth_bins_share_the_first_layer_exactly():
 
 def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
     """A candidate's training crop scores the same as the fully convolutional cell at that grasp."""
-    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_spec("fcgqcnn").make_config())
     obs = scene_obs(112, 100, size=30, height=0.025)
     a, phi = 4, math.pi * 4 / 16
     depths = depth_bins(obs.depth, 0.002)
@@ -175,7 +174,7 @@ def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
 
 
 def test_fcgqcnn_learns_from_labelled_candidates_only():
-    method = make_method("fcgqcnn", MethodContext(seed=0), method_config("fcgqcnn"))
+    method = make_method("fcgqcnn", MethodContext(seed=0), method_spec("fcgqcnn").make_config())
     obs, rng = scene_obs(), np.random.default_rng(0)
     crops, labels = method.labelled_sample(obs, lambda g: g.pixel[0] < 112, rng)  # a stand-in labeller
     assert crops.shape == (method.config.candidates_per_grasp, CROP_PX, CROP_PX) and 0 < labels.mean() < 1

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
-from fagl_bench.quality import deg
+from fagl_bench.quality import FeedbackConfig, deg
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor, disturbance
@@ -82,9 +82,10 @@ def test_clean_lift_and_put_back_of_an_isolated_part_has_small_deg(world, execut
     assert clean.g and clean.outcome == "success" and clean.carried_out
     assert not world.parts  # carried out of the workspace
     # 1 px of edge shift already changes ~15 % of a small part's pixels at 2 mm/px
-    assert clean.deg_union < 0.25 and clean.deg_hw < 0.002
-    assert sloppy.deg_union > 2 * clean.deg_union  # a grasp that turns the part shows it
-    assert clean.feedback == pytest.approx(1.0 + clean.adg_hat)
+    assert clean.deg.union < 0.25 and clean.deg.hw < 0.002
+    assert sloppy.deg.union > 2 * clean.deg.union  # a grasp that turns the part shows it
+    label = FeedbackConfig().label(clean)
+    assert label.deg == clean.deg.union and label.feedback == pytest.approx(1.0 + label.adg_hat)
 
 
 def test_grasped_part_does_not_slip_during_the_lift(world, executor):
@@ -109,7 +110,7 @@ def test_closing_on_air_is_a_no_contact_failure(world, executor):
     before = executor.observe()
     outcome = executor.execute(Grasp(-0.1, -0.1, 0.01, 0.0), before)
     a = outcome.attempt
-    assert not a.g and a.outcome == "no_contact" and a.feedback == 0.0
+    assert not a.g and a.outcome == "no_contact" and FeedbackConfig().label(a).feedback == 0.0
     assert len(world.parts) == 1
 
 

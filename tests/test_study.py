@@ -41,21 +41,21 @@ def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_pat
     assert len(done) == 4 and len(jobs) == 12
     assert study.remaining_s(jobs, stored) < study.remaining_s(jobs, tmp_path)
     executed = []
-    study.run_study(jobs, stored, lambda job: executed.append(job.name))
+    study.run_study(jobs, stored, evaluate=lambda config: executed.append(config.run_id))
     assert len(executed) == 8 and not {j.name for j in done} & set(executed)
 
 
 def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(tmp_path):
-    from fagl_bench.bench.train import TrainConfig, has_checkpoint
+    from fagl_bench.bench.profiles import TrainConfig
+    from fagl_bench.bench.train import has_checkpoint
 
     trainings = [study.Job("train", TrainConfig(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")]
     evaluation = study.Job("evaluate", EvalConfig("random", "single", attempts=1))
     executed, reports = [], []
-    study.run_study(
-        [trainings[0], evaluation, trainings[1]], tmp_path, executed.append, lambda what, s: reports.append(what), 2
-    )
+    jobs = [trainings[0], evaluation, trainings[1]]
+    study.run_study(jobs, tmp_path, lambda what, s: reports.append(what), 2, evaluate=executed.append)
     assert all(has_checkpoint(tmp_path, t.config) for t in trainings)
-    assert executed == [evaluation]  # the trainings ran in the pool, not through `execute`
+    assert executed == [evaluation.config]  # the trainings ran in the pool, not in this process
     assert reports[0] == "training 2 runs, 2 at a time" and sum(r.startswith("trained ") for r in reports) == 2
 
 

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import signal
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, wait
+from concurrent.futures import Future
 from dataclasses import asdict
 
 import numpy as np
 
-from fagl_bench.bench.workers import discard, spawn_pool
-from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.bench.episode import Episode
+from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
+from fagl_bench.bench.workers import discard, in_order, spawn_pool
+from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -30,25 +32,16 @@ from fagl_bench.sim.rss import RestorativeExecutor
 from fagl_bench.sim.scenes import generate_scene, load_scenario
 from fagl_bench.sim.world import World
 
-MAX_FAILURES = 10  # a training scene is redrawn after this many failures in a row
-
-
-def training_scene_seed(seed: int, index: int) -> int:
-    """The scene seed of training scene `index` of training seed `seed` (below the test seeds)."""
-    return (seed * 100_003 + index) % TEST_SEED_BASE
-
 
 class SceneCollector:
     """Plays training scenes of an offline-data method: (stage, index, cap) -> its grasps."""
 
-    def __init__(self, config):
-        from fagl_bench.bench.train import build_method
-
+    def __init__(self, config: TrainConfig):
         self.config = config
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
         self.executor = RestorativeExecutor(self.world, self.camera)
-        self.method = build_method(config)
+        self.method = config.build()
         self.labeller = AnalyticLabeller(self.world, self.method.context.gripper)
 
     def play(self, objects: str, scenario: str, index: int, cap: int) -> list[dict]:
@@ -61,27 +54,25 @@ class SceneCollector:
             load_object_set(objects),
             training_scene_seed(self.config.seed, index),
         )
-        executor.attach()
-        maps = executor.observe()
         rng = np.random.default_rng([self.config.seed, index, 0xC011EC7])
-        grasps, failures = [], 0
-        while len(grasps) < cap and world.parts_in_workspace() and failures < MAX_FAILURES:
-            obs = executor.observation(maps)
-            sample = method.labelled_sample(obs, self.labeller, rng)
-            outcome = executor.execute(method.training_grasp(obs, rng), maps)
-            attempt = outcome.attempt
+        samples, grasps = [], []
+
+        def choose(obs):  # label candidates on O^- before the scene's grasp moves anything
+            samples.append(method.labelled_sample(obs, self.labeller, rng))
+            return method.training_grasp(obs, rng)
+
+        for step in Episode(executor, cap).play(choose):
+            attempt = step.attempt
             grasps.append(
                 {
                     "g": attempt.g,
                     "outcome": attempt.outcome,
-                    "deg_union": attempt.deg_union,
-                    "deg_hw": attempt.deg_hw,
+                    "deg_union": attempt.deg.union,
+                    "deg_hw": attempt.deg.hw,
                     "feedback": method.label(attempt),
-                    "sample": sample,
+                    "sample": samples.pop(),
                 }
             )
-            failures = 0 if attempt.g else failures + 1
-            maps = outcome.next
         return grasps
 
     def close(self) -> None:
@@ -112,38 +103,26 @@ class Collectors:
             return
 
         # Scenes are handed out whenever a worker is free (their lengths vary tenfold: a long
-        # cluttered scene must not idle the other workers), up to `lookahead` scenes ahead of the
+        # cluttered scene must not idle the other workers), up to 4 per worker ahead of the
         # learner. A scene's cap is the budget left less the grasps of the scenes already played
         # ahead of it: the learner cannot need more of it, so little is played in vain at the end.
-        lookahead = 4 * self.workers
-        pending: dict[int, Future] = {}  # index -> future, handed out and not yet yielded
-        head = next_index = first
+        handed: dict[int, Future] = {}  # index -> future, handed out and not yet taken back
 
-        def played_ahead() -> int:
-            return sum(len(f.result()[1]) for f in pending.values() if f.done())
+        def submit(call: int) -> Future | None:
+            index = first + call
+            bound = cap() - sum(len(f.result()[1]) for f in handed.values() if f.done())
+            if bound <= 0 and handed:
+                return None  # not needed yet, perhaps never
+            handed[index] = self._pool.submit(_play, objects, scenario_of(index), index, max(bound, 1))
+            return handed[index]
 
-        def fill() -> None:
-            nonlocal next_index
-            while sum(not f.done() for f in pending.values()) < self.workers and len(pending) < lookahead:
-                bound = cap() - played_ahead()
-                if bound <= 0 and pending:
-                    return
-                index, next_index = next_index, next_index + 1
-                pending[index] = self._pool.submit(_play, objects, scenario_of(index), index, max(bound, 1))
-
+        scenes = in_order(submit, self.workers, 4 * self.workers)
         try:
-            while True:
-                fill()
-                future = pending[head]
-                if not future.done():
-                    wait([f for f in pending.values() if not f.done()], return_when=FIRST_COMPLETED)
-                    continue
-                del pending[head]
-                head += 1
-                yield future.result()
+            for index, grasps in scenes:
+                del handed[index]
+                yield index, grasps
         finally:
-            for future in pending.values():
-                future.cancel()
+            scenes.close()
 
     def close(self) -> None:
         if self._here is not None:
@@ -164,8 +143,6 @@ _COLLECTOR: SceneCollector | None = None
 def _init_worker(config: dict) -> None:
     global _COLLECTOR
     import torch
-
-    from fagl_bench.bench.train import TrainConfig
 
     torch.set_num_threads(1)  # the worker plays physics; the learner's process runs the net
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the learner's: it cancels the scenes

@@ -1,10 +1,11 @@
-"""The evaluation protocol (DESIGN.md 3.7) and the one schema of its per-attempt rows.
+"""The evaluation protocol (docs/design.md 4.2) and the one schema of its per-attempt rows.
 
 For a (method, scenario, object set, seed) the fixed evaluation scenes are cleared one after
-another: grasp until the workspace is empty or 10 grasps in a row fail, then load the next
-scene, until M attempts are counted. Every grasp goes through the restorative manipulation, so
-each row has its DEG, ADG, discrete ADG and feedback. The harness may read the simulator to know
-when a scene is cleared; the method only ever sees observations.
+another through the protocol's episode loop (`bench/episode.py`: grasp until the workspace is
+empty or 10 grasps in a row fail), until M attempts are counted. Every grasp goes through the
+restorative manipulation, and each row is labelled with the base tolerance C (`LABELS`), so it
+has its DEG, ADG, discrete ADG and feedback. The harness may read the simulator to know when a
+scene is cleared; the method only ever sees observations.
 """
 
 from __future__ import annotations
@@ -12,16 +13,17 @@ from __future__ import annotations
 import platform
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from fagl_bench import __version__
+from fagl_bench.bench.episode import PROTOCOL, Episode
+from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.methods import Method, MethodContext, make_method, method_spec
-from fagl_bench.quality import DEG_NORMS, FeedbackConfig
+from fagl_bench.methods import Method, method_spec
+from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
@@ -40,7 +42,6 @@ class EvalConfig:
     attempts: int = 30
     seed: int = 0
     deg_norm: str = "union"
-    max_failures_in_a_row: int = 10
     fit_gripper: bool = False
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
@@ -72,13 +73,16 @@ class EvalConfig:
         objects = Path(self.objects).name if "/" in self.objects else self.objects
         return f"{self.label}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
 
-    def train_config(self):
-        from fagl_bench.bench.train import TrainConfig
+    @property
+    def labels(self) -> FeedbackConfig:
+        """How the rows are labelled: the base tolerance C, whatever C a method trained under."""
+        return FeedbackConfig(deg_norm=self.deg_norm)
 
+    def train_config(self) -> TrainConfig:
         return TrainConfig(self.method, self.profile, delta=self.delta, net=self.net, seed=self.seed)
 
 
-def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: float) -> dict:
+def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
     """The results schema: one flat row per attempt (lists only for per-part displacements)."""
     g = attempt.grasp
     row, col, angle = g.pixel if g.pixel is not None else (-1, -1, -1)
@@ -106,12 +110,12 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, decide_s: floa
         "angle": angle,
         "g": attempt.g,
         "outcome": attempt.outcome,
-        "deg_norm": attempt.deg_norm,
-        "deg_hw": attempt.deg_hw,
-        "deg_union": attempt.deg_union,
-        "adg": attempt.adg,
-        "adg_hat": attempt.adg_hat,
-        "feedback": attempt.feedback,
+        "deg_norm": label.deg_norm,
+        "deg_hw": attempt.deg.hw,
+        "deg_union": attempt.deg.union,
+        "adg": label.adg,
+        "adg_hat": label.adg_hat,
+        "feedback": label.feedback,
         "disturbance_mean_mm": d.mean_mm,
         "disturbance_max_mm": d.max_mm,
         "n_moved": d.n_moved,
@@ -145,37 +149,25 @@ class SceneRunner:
         self._own_world = world is None
         self.world = world or World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
-        self.executor = RestorativeExecutor(
-            self.world, self.camera, feedback_config=FeedbackConfig(), deg_norm=config.deg_norm
-        )
-        self.method = method or make_method(config.method, MethodContext(seed=config.seed, world=self.world))
+        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.method = method or method_spec(config.method).make(config.seed, world=self.world)
 
     def play(
         self, scene_seed: int, cap: int, first_index: int = 0, on_attempt: Callable[[dict], None] | None = None
     ) -> list[dict]:
         """Grasp until the scene is empty, N grasps in a row fail, or `cap` attempts are counted."""
-        config, world, executor = self.config, self.world, self.executor
-        load_or_generate(world, self.camera, self.scenario, self.objects, scene_seed)
+        load_or_generate(self.world, self.camera, self.scenario, self.objects, scene_seed)
         begin = getattr(self.method, "begin_scene", None)
         if begin is not None:
             begin(scene_seed)
-        executor.attach()
-        maps = executor.observe()
+        labels = self.config.labels
         rows: list[dict] = []
-        failures = 0
-        while world.parts_in_workspace() and failures < config.max_failures_in_a_row and len(rows) < cap:
-            obs = executor.observation(maps)
-            start = time.perf_counter()
-            grasp = self.method.act(obs, explore=False)
-            decide_s = time.perf_counter() - start
-            outcome = executor.execute(grasp, maps)
-            attempt = _with_ids(outcome.attempt, scene_seed, len(rows))
-            row = attempt_row(config, first_index + len(rows), attempt, decide_s)
+        for step in Episode(self.executor, cap).play(lambda obs: self.method.act(obs, explore=False)):
+            attempt = replace(step.attempt, scene_seed=scene_seed, scene_attempt=step.index)
+            row = attempt_row(self.config, first_index + step.index, attempt, labels.label(attempt), step.decide_s)
             rows.append(row)
             if on_attempt:
                 on_attempt(row)
-            failures = 0 if attempt.g else failures + 1
-            maps = outcome.next
         return rows
 
     def close(self) -> None:
@@ -207,24 +199,13 @@ def evaluate(
             if scene_seed in finished:
                 continue
             scene = runner.play(scene_seed, config.attempts - len(rows), len(rows), on_attempt)
-            empty_scenes = check_empty_scenes(scene, empty_scenes, config)
+            empty_scenes = PROTOCOL.count_empty(empty_scenes, len(scene), f"scenario '{config.scenario}'")
             rows += scene
             if on_scene:
                 on_scene(scene_seed, rows)
         return rows
     finally:
         runner.close()
-
-
-def check_empty_scenes(scene: list[dict], empty_scenes: int, config: EvalConfig) -> int:
-    empty_scenes = 0 if scene else empty_scenes + 1
-    if empty_scenes > 20:
-        raise FaglError(f"scenario '{config.scenario}' keeps producing empty scenes")
-    return empty_scenes
-
-
-def _with_ids(attempt: Attempt, scene_seed: int, scene_attempt: int) -> Attempt:
-    return replace(attempt, scene_seed=scene_seed, scene_attempt=scene_attempt)
 
 
 def scene_seeds(scenario, seed_set: int):
@@ -250,7 +231,8 @@ def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool, scene
         "scenes_done": list(scenes_done),
         "wall_s": round(wall_s, 3),
         "physics": DEFAULT_WORLD.physics.as_dict(),
-        "feedback": asdict(FeedbackConfig()),
+        "protocol": asdict(PROTOCOL),
+        "feedback": asdict(config.labels),
         "versions": {
             "python": sys.version.split()[0],
             "pybullet": version("pybullet"),

@@ -97,7 +97,33 @@ def learning_curves(logs: dict[str, pd.DataFrame], path: Path, window: int = 50)
     return _save(fig, path)
 
 
-def grasp_figure(method, obs, grasp, attempt, after_color: np.ndarray, path: Path, title: str) -> Path:
+def training_curve(log: pd.DataFrame, path: Path, title: str, window: int = 50) -> Path | None:
+    """One training run: running GSR of all and of the greedy training grasps, mean feedback, epsilon."""
+    if log.empty:
+        return None
+    plt = _pyplot()
+    w = max(1, min(window, len(log) // 5 or 1))
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    ax.plot(log["grasp"], log["g"].astype(float).rolling(w, min_periods=1).mean(), label=f"GSR (running {w})")
+    if "explored" in log:
+        greedy = log[~log["explored"].astype(bool)]
+        ax.plot(
+            greedy["grasp"], greedy["g"].astype(float).rolling(w, min_periods=1).mean(), label="GSR of greedy grasps"
+        )
+    ax.plot(log["grasp"], log["feedback"].rolling(w, min_periods=1).mean(), label="mean feedback R")
+    ax.plot(log["grasp"], log["epsilon"], label="epsilon", linestyle=":")
+    boundary = log.index[log["stage"] != log["stage"].iloc[0]]
+    if len(boundary):
+        ax.axvline(log["grasp"].iloc[boundary[0]], color="gray", linewidth=0.8)
+    ax.set_xlabel("training grasp")
+    ax.set_title(title)
+    ax.legend(loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def grasp_figure(method, obs, grasp, attempt, label, after_color: np.ndarray, path: Path, title: str) -> Path:
     """The paper's Fig. 5: the affordance map with the chosen grasp, and the color heightmap
     before and after the restorative manipulation."""
     plt = _pyplot()
@@ -115,7 +141,7 @@ def grasp_figure(method, obs, grasp, attempt, after_color: np.ndarray, path: Pat
     _draw_grasp(axes[-2], grasp, method.context.workspace.resolution_m)
     axes[-2].set_title("O- with the chosen grasp")
     axes[-1].imshow(after_color)
-    axes[-1].set_title(f"O+  g = {int(attempt.g)}, DEG {attempt.deg_union:.2f}, ADG {attempt.adg:.2f}")
+    axes[-1].set_title(f"O+  g = {int(attempt.g)}, DEG {label.deg:.2f}, ADG {label.adg:.2f}")
     for ax in axes:
         ax.set_axis_off()
     fig.suptitle(title)

@@ -8,8 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from fagl_bench.bench.profiles import check_net
 from fagl_bench.config import DEFAULT_WORLD
-from fagl_bench.methods import MethodContext, make_method, method_spec
+from fagl_bench.errors import FaglError
+from fagl_bench.methods import method_spec
 from fagl_bench.sim.camera import Camera, observe
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.scenes import SCENARIOS, Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
@@ -30,15 +32,15 @@ class Latency:
 def measure_latency(method_name: str, net: str = "lite", calls: int = 60, warmup: int = 5, method=None) -> Latency:
     """Time `act` on one observation of each scenario's first fixed scene, cycling through them."""
     spec = method_spec(method_name)
+    check_net(net)
+    if calls < 50:
+        raise FaglError(f"--calls must be at least 50, got {calls}")
     objects = load_object_set("seen")
     times = []
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
         if method is None:
-            from fagl_bench.bench.train import method_config
-
-            config = method_config(method_name, net) if spec.learned else None
-            method = make_method(method_name, MethodContext(world=world), config)
+            method = spec.make(config=spec.make_config(net) if spec.learned else None, world=world)
         scenes, observations = [], []
         for name in SCENARIOS:
             seed = eval_seeds(load_scenario(name))[0]

@@ -2,7 +2,7 @@
 
 Each worker holds one world (one physics client) and one copy of the method, built once, and
 plays whole scenes (`SceneRunner.play`). Scenes are handed out in seed order and their rows are
-taken back in that order, then cut at the planned attempt count, so the rows are those of the
+taken back in that order (`workers.in_order`), then cut at the planned attempt count, so the rows are those of the
 serial run: a scene's rows depend only on (configuration, scene seed). A few scenes past the
 last one needed may be played and thrown away (two per worker are kept in flight).
 """
@@ -10,13 +10,13 @@ last one needed may be played and thrown away (two per worker are kept in flight
 from __future__ import annotations
 
 import os
-from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import asdict
 from pathlib import Path
 
-from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, check_empty_scenes, scene_seeds
-from fagl_bench.bench.workers import discard, spawn_pool
+from fagl_bench.bench.episode import PROTOCOL
+from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, scene_seeds
+from fagl_bench.bench.workers import check_workers, discard, in_order, spawn_pool
 from fagl_bench.errors import FaglError
 
 _RUNNER: SceneRunner | None = None
@@ -55,8 +55,7 @@ def evaluate_parallel(
 ) -> list[dict]:
     """The protocol's rows, with scenes played by `workers` processes (or Ray actors)."""
     config.validate()
-    if workers < 1:
-        raise FaglError(f"--workers must be at least 1, got {workers}")
+    check_workers(workers)
     rows = list(done or [])
     finished = {int(r["scene_seed"]) for r in rows}
     from fagl_bench.sim.scenes import load_scenario
@@ -70,7 +69,7 @@ def evaluate_parallel(
         for scene_seed, scene in scenes:
             if len(rows) >= config.attempts:
                 break
-            empty_scenes = check_empty_scenes(scene, empty_scenes, config)
+            empty_scenes = PROTOCOL.count_empty(empty_scenes, len(scene), f"scenario '{config.scenario}'")
             for row in scene[: config.attempts - len(rows)]:
                 row = {**row, "attempt": len(rows)}
                 rows.append(row)
@@ -87,14 +86,12 @@ def _local_scenes(
     config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address
 ) -> Iterator[tuple[int, list[dict]]]:
     pool = spawn_pool(workers, _init_worker, (config, results, threads))
+    # two scenes per worker in flight, so no worker idles while the oldest scene finishes
+    scenes = in_order(lambda _i: pool.submit(_play, next(seeds), cap), 2 * workers, 2 * workers)
     try:
-        # two scenes per worker in flight, so no worker idles while the oldest scene finishes
-        pending = deque(pool.submit(_play, next(seeds), cap) for _ in range(2 * workers))
-        while pending:
-            result = pending.popleft().result()
-            pending.append(pool.submit(_play, next(seeds), cap))
-            yield result
+        yield from scenes
     finally:
+        scenes.close()
         discard(pool)  # the scenes still in flight are past the planned attempts
 
 
@@ -117,15 +114,11 @@ def _ray_scenes(
             return scene_seed, self.runner.play(scene_seed, cap)
 
     actors = [SceneWorker.remote(config, results, threads) for _ in range(workers)]
+    # two scenes queued per actor, as for local workers; call i goes to actor i mod workers
+    scenes = in_order(lambda i: actors[i % workers].play.remote(next(seeds), cap).future(), 2 * workers, 2 * workers)
     try:
-        pending = deque()
-        for i in list(range(workers)) * 2:  # two scenes queued per actor, as for local workers
-            pending.append((i, actors[i].play.remote(next(seeds), cap)))
-        while pending:
-            i, ref = pending.popleft()
-            result = ray.get(ref)
-            pending.append((i, actors[i].play.remote(next(seeds), cap)))
-            yield result
+        yield from scenes
     finally:
+        scenes.close()
         for actor in actors:
             ray.kill(actor)

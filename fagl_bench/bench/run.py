@@ -13,7 +13,11 @@ import pandas as pd
 from fagl_bench import __version__
 from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.workers import check_workers
 from fagl_bench.errors import FaglError
+from fagl_bench.methods import method_spec
+from fagl_bench.metrics import aadg, gsr
+from fagl_bench.sim.objects import load_object_set
 
 
 @dataclass(frozen=True)
@@ -23,6 +27,22 @@ class RunResult:
     wall_s: float
     skipped: bool  # True when a complete run with this configuration was already stored
     folder: Path
+
+    @property
+    def gsr(self) -> float:
+        return gsr(self.rows["g"])
+
+    @property
+    def aadg(self) -> float:
+        return aadg(self.rows["g"], self.rows["adg"])
+
+
+def check_run(config: EvalConfig, results: Path, workers: int = 1) -> None:
+    """Refuse bad input before anything is trained, drawn or written."""
+    config.validate()
+    load_object_set(config.objects, fit_gripper=config.fit_gripper)
+    check_workers(workers)
+    ResultStore.open(results)
 
 
 def run_benchmark(
@@ -40,9 +60,7 @@ def run_benchmark(
     one resumes after the last scene it finished, so it ends with exactly the planned attempts,
     none repeated and none lost. A stored run of the same id with other settings is refused.
     """
-    config.validate()
-    if workers < 1:
-        raise FaglError(f"--workers must be at least 1, got {workers}")
+    check_run(config, results, workers)
     store = ResultStore.open(results)
     run_id = config.run_id
     previous = store.manifest(run_id)
@@ -53,8 +71,8 @@ def run_benchmark(
                 f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "
                 "use --force to replace it, or another --results folder"
             )
-        stored = previous.get("config", {})
         wanted = json.loads(json.dumps(asdict(config)))
+        stored = {k: previous.get("config", {}).get(k) for k in wanted}
         if stored != wanted:
             changed = ", ".join(f"{k}={stored.get(k)!r}" for k in wanted if stored.get(k) != wanted[k])
             raise FaglError(f"run {run_id} is stored with {changed}; use --force to replace it")
@@ -64,11 +82,11 @@ def run_benchmark(
     start = time.perf_counter()
     method = None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
-        from fagl_bench.bench.train import has_checkpoint, load_trained, train, training_workers
+        from fagl_bench.bench.train import has_checkpoint, load_trained, train
 
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
-            collectors = 1 if ray_address else training_workers(config.method, workers)
+            collectors = 1 if ray_address else method_spec(config.method).training_workers(workers)
             train(train_config, results, on_grasp=on_train_grasp, workers=collectors)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config)

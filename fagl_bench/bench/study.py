@@ -26,9 +26,12 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.profiles import TrainConfig, check_net, check_profile
 from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.train import TrainConfig, checkpoint_dir, has_checkpoint
-from fagl_bench.methods import REGISTRY
+from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
+from fagl_bench.bench.workers import check_workers
+from fagl_bench.errors import FaglError
+from fagl_bench.methods import REGISTRY, method_spec
 from fagl_bench.sim.scenes import SCENARIOS
 
 ABLATION_DELTAS = (0.5, 2.0)
@@ -61,7 +64,23 @@ class Job:
         return c.attempts * (ATTEMPT_S.get(c.scenario, 0.3) + DECIDE_S.get(c.method, 0.02))
 
 
-def plan(profile: str = "quick", seeds: int = 1, attempts: int = 30, net: str = "lite") -> list[Job]:
+def plan(
+    profile: str = "quick",
+    seeds: int = 1,
+    attempts: int = 30,
+    net: str = "lite",
+    results: Path | None = None,
+    workers: int = 1,
+) -> list[Job]:
+    """Every job of the study, in the order they run; bad settings (and a results folder that is
+    not ours) are refused first."""
+    check_profile(profile)
+    check_net(net)
+    check_workers(workers)
+    if seeds < 1 or attempts < 1:
+        raise FaglError("--seeds and --attempts must be at least 1")
+    if results is not None:
+        ResultStore.open(results)
     jobs: list[Job] = []
     for seed in range(seeds):
         for name, spec in REGISTRY.items():
@@ -110,12 +129,26 @@ def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int
 def run_study(
     jobs: list[Job],
     results: Path,
-    execute: Callable[[Job], None],
     report: Callable[[str, float], None] | None = None,
     workers: int = 1,
+    evaluate: Callable[[EvalConfig], None] | None = None,
 ) -> float:
     """Run the jobs not yet stored, in order; `report(what, seconds_left)` before each job (and
-    as each training run side by side finishes)."""
+    as each training run side by side finishes). `evaluate(config)` runs an evaluation job (by
+    default `run_benchmark` with `workers`; the CLI passes one that draws a progress bar)."""
+    check_workers(workers)
+    ResultStore.open(results)
+
+    def execute(job: Job) -> None:
+        if job.kind == "train":
+            train(job.config, results, workers=method_spec(job.config.method).training_workers(workers))
+        elif evaluate is not None:
+            evaluate(job.config)
+        else:
+            from fagl_bench.bench.run import run_benchmark
+
+            run_benchmark(job.config, results, workers=workers)
+
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()
     trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results)]
@@ -137,8 +170,6 @@ def run_study(
 
 def _train(config: dict, results: str) -> None:
     import torch
-
-    from fagl_bench.bench.train import train
 
     torch.set_num_threads(1)
     train(TrainConfig(**config), Path(results))
@@ -209,11 +240,14 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     (folder / "table_III.csv").write_text(to_csv(ablation))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
     _, rho = figures.deg_vs_displacement(base, folder / "deg_vs_displacement.png")
-    logs = {}
-    for log in sorted((Path(results) / "checkpoints").glob(f"*__{profile}__{net}__*/log.parquet")):
-        logs[log.parent.name] = pd.read_parquet(log)
-    figures.learning_curves(logs, folder / "learning_curves.png")
+    figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder / "learning_curves.png")
     (folder / "summary.json").write_text(
         json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_displacement_spearman": rho}, indent=1) + "\n"
     )
     return folder
+
+
+def training_logs(results: Path, runs: str = "*") -> dict[str, pd.DataFrame]:
+    """The training logs of the stored training runs whose id matches the glob `runs`, by run id."""
+    paths = sorted((Path(results) / "checkpoints").glob(f"{runs}/log.parquet"))
+    return {path.parent.name: pd.read_parquet(path) for path in paths}

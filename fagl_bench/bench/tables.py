@@ -9,10 +9,13 @@ resamples attempts within each seed (so every replicate keeps each seed's share)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
 from fagl_bench.sim.scenes import SCENARIOS
 from fagl_bench.types import OUTCOMES
@@ -90,7 +93,7 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
 
 
 def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
-    """The share of attempts ending in each outcome, per method and scenario (DESIGN.md 3.10)."""
+    """The share of attempts ending in each outcome, per method and scenario (docs/design.md 4.4)."""
     chosen = rows[rows["objects"] == objects]
     key = "label" if "label" in chosen else "method"
     shares = pd.crosstab([chosen[key], chosen["scenario"]], chosen["outcome"], normalize="index")
@@ -165,3 +168,35 @@ def format_cell(values: dict | None, metric: str, ci: bool = False, compact: boo
             return f"{text}±{(hi - lo) / 2:.2f}".replace("±0.", "±.")
         return f"{text} [{lo:.2f}, {hi:.2f}]"
     return text
+
+
+def object_set_name(objects: str) -> str:
+    """How rows name an object set: a built-in set by name, a user's folder by its last part."""
+    return Path(objects).name if "/" in objects else objects
+
+
+def stored_rows(results: Path, seeds: int | None = None) -> pd.DataFrame:
+    """Every stored row (of seeds 0..seeds-1 only, if given)."""
+    if seeds is not None and seeds < 1:
+        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    rows = ResultStore.open(results, create=False).all_rows()
+    return rows[rows["seed"] < seeds] if seeds is not None and len(rows) else rows
+
+
+def stored_table(results: Path, objects: str = "seen", alpha: float = 0.5, seeds: int | None = None) -> SummaryTable:
+    """The table of every stored run of an object set; an error when there is none."""
+    if not 0.0 <= alpha <= 1.0:
+        raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
+    summary = summarize(stored_rows(results, seeds), object_set_name(objects), alpha)
+    if not summary.cells:
+        raise FaglError(f"no stored runs for object set '{objects}' in {results}")
+    return summary
+
+
+def outcomes_markdown(shares: pd.DataFrame) -> str:
+    columns = list(shares.columns)
+    lines = ["| method | scenario | " + " | ".join(columns) + " |", "|---|---|" + "---:|" * len(columns)]
+    for (method, scenario), values in shares.iterrows():
+        cells = [f"{int(v)}" if k == "n" else f"{v:.2f}" for k, v in values.items()]
+        lines.append(f"| {method} | {scenario} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)

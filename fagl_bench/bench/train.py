@@ -1,9 +1,8 @@
-"""The training protocol (DESIGN.md 3.6): grasp, execute with RSS, record, update; checkpoint; resume.
+"""The training protocol (docs/design.md 4.3): grasp, execute with RSS, record, update; checkpoint; resume.
 
-A profile is a list of stages (object set, scenario, grasps): `paper` is 2500 grasps on blocks
-then 500 on seen workpieces; `quick` a budget that finishes in about 10 minutes on 2 cores;
-`smoke` one that finishes in under a minute (for tests). Training scenes are fresh draws from
-training seeds (below the test seeds), cleared one after another like evaluation scenes.
+A run trains through the stages of its profile (`bench/profiles.py`). Training scenes are fresh
+draws from training seeds, played through the protocol's one episode loop (`bench/episode.py`)
+like evaluation scenes, with exploring grasps.
 
 Every `checkpoint_every` grasps (and at the end) the whole learner state, replay buffer
 included, is written atomically with the position in the budget, so a run that is interrupted
@@ -13,97 +12,26 @@ without repeating or losing samples.
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench.collect import MAX_FAILURES, Collectors, training_scene_seed
+from fagl_bench.bench.collect import Collectors
+from fagl_bench.bench.episode import PROTOCOL, Episode
+from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
 from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.methods import MethodContext, make_method, method_spec
+from fagl_bench.methods import method_spec
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
-from fagl_bench.sim.scenes import SCENARIOS, generate_scene, load_scenario
+from fagl_bench.sim.scenes import generate_scene, load_scenario
 from fagl_bench.sim.world import World
-
-
-@dataclass(frozen=True)
-class Stage:
-    objects: str
-    scenario: str  # a scenario name, or "mixed": single, scattered and cluttered scenes in turn
-    grasps: int
-
-
-def _scenario_of(stage: Stage, scene_counter: int) -> str:
-    return SCENARIOS[scene_counter % len(SCENARIOS)] if stage.scenario == "mixed" else stage.scenario
-
-
-PROFILES: dict[str, tuple[Stage, ...]] = {
-    "smoke": (Stage("blocks", "mixed", 24), Stage("seen", "mixed", 16)),
-    "quick": (Stage("blocks", "mixed", 500), Stage("seen", "mixed", 400)),
-    "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
-}
-STAGES = ("blocks", "seen")
-# FAGL's exploration schedule max(0.5 * decay^t, 0.1), per profile: the paper's 0.9998 over 3000
-# grasps; a short budget reaches the 0.1 floor within its first 60 % instead of spending half of
-# it on random grasps (DESIGN.md 4: "unless configured").
-EPSILON_DECAY = {"smoke": 0.9998, "quick": 0.997, "paper": 0.9998}
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    method: str = "fagl"
-    profile: str = "quick"
-    stage: str | None = None  # train only this stage of the profile
-    grasps: int | None = None  # override the stage budgets (with --stage: that stage's budget)
-    delta: float = 1.0
-    net: str = "lite"
-    seed: int = 0
-    checkpoint_every: int = 50
-
-    def validate(self) -> None:
-        spec = method_spec(self.method)
-        if not spec.learned:
-            raise FaglError(f"'{self.method}' does not learn; nothing to train")
-        if self.profile not in PROFILES:
-            raise FaglError(f"unknown --profile '{self.profile}': choose {', '.join(PROFILES)}")
-        if self.stage is not None and self.stage not in STAGES:
-            raise FaglError(f"unknown --stage '{self.stage}': choose {', '.join(STAGES)}")
-        if self.grasps is not None and self.grasps <= 0:
-            raise FaglError(f"--grasps must be a positive number, got {self.grasps}")
-        if not self.delta > 0:
-            raise FaglError(f"--delta must be a positive number, got {self.delta}")
-        if self.delta != 1.0 and self.method != "fagl":
-            raise FaglError(f"--delta scales FAGL's destruction tolerance; '{self.method}' has none")
-        if self.net not in ("lite", "paper"):
-            raise FaglError(f"unknown --net '{self.net}': choose lite or paper")
-        if self.seed < 0:
-            raise FaglError(f"--seed must not be negative, got {self.seed}")
-
-    @property
-    def stages(self) -> tuple[Stage, ...]:
-        stages = PROFILES[self.profile]
-        if self.stage is not None:
-            stages = tuple(s for s in stages if s.objects == self.stage)
-        if self.grasps is not None:
-            stages = tuple(Stage(s.objects, s.scenario, self.grasps) for s in stages)
-        return stages
-
-    @property
-    def budget(self) -> int:
-        return sum(s.grasps for s in self.stages)
-
-    @property
-    def run_id(self) -> str:
-        stage = f"_{self.stage}" if self.stage else ""
-        grasps = f"_{self.grasps}" if self.grasps else ""
-        return f"{self.method}__{self.profile}{stage}{grasps}__{self.net}__delta{self.delta:g}__seed{self.seed}"
 
 
 def checkpoint_dir(results: Path, config: TrainConfig) -> Path:
@@ -124,48 +52,6 @@ class TrainResult:
     wall_s: float
 
 
-CONFIGS = {
-    "fagl": "fagl_bench.fagl:FaglConfig",
-    "vgl": "baselines.vgl:VglConfig",
-    "ain": "baselines.ain:AinConfig",
-    "aspn": "baselines.aspn:AspnConfig",
-    "fcgqcnn": "baselines.fcgqcnn:FcGqcnnConfig",
-}
-
-
-def method_config(method: str, net: str = "lite", delta: float = 1.0, profile: str = "quick"):
-    """The hyperparameters of a learned method for a net, tolerance scale and training profile."""
-    if method not in CONFIGS:
-        raise FaglError(f"no training options for '{method}'")
-    module, attr = CONFIGS[method].split(":")
-    cls = getattr(importlib.import_module(module), attr)
-    names = {f.name for f in fields(cls)}
-    options = {"net": net}
-    if "delta" in names:  # only ADG-labelled methods have a destruction tolerance
-        options["delta"] = delta
-    if cls().epsilon_decay < 1.0:  # methods that explore follow the profile's schedule
-        options["epsilon_decay"] = EPSILON_DECAY[profile]
-    return cls(**options)
-
-
-def has_offline_data(method: str) -> bool:
-    """Whether a method's training data does not depend on its policy, so that other workers may
-    play its training scenes (FC-GQ-CNN: analytic labels, uniform grasps; bench/collect.py)."""
-    module, attr = method_spec(method).target.split(":")
-    return bool(getattr(getattr(importlib.import_module(module), attr), "offline_data", False))
-
-
-def training_workers(method: str, workers: int) -> int:
-    """The workers a training of `method` can use when `workers` are at hand: all of them for an
-    offline-data method, one for a method that learns from its own grasps."""
-    return workers if has_offline_data(method) else 1
-
-
-def build_method(config: TrainConfig):
-    options = method_config(config.method, config.net, config.delta, config.profile)
-    return make_method(config.method, MethodContext(seed=config.seed), options)
-
-
 def train(
     config: TrainConfig,
     results: Path,
@@ -180,9 +66,8 @@ def train(
     from their own grasps as they go, which no second process can play ahead of them.
     """
     config.validate()
-    if workers < 1:
-        raise FaglError(f"--workers must be at least 1, got {workers}")
-    offline = has_offline_data(config.method)
+    check_workers(workers)
+    offline = method_spec(config.method).offline_data
     if workers > 1 and not offline:
         raise FaglError(
             f"'{config.method}' learns from its own grasps, so no other worker can play its training "
@@ -196,7 +81,7 @@ def train(
     if final.exists():  # already trained to this budget
         log = pd.read_parquet(log_path) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
-    method = build_method(config)
+    method = config.build()
     position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
     log_rows: list[dict] = []
     if latest.exists():
@@ -234,7 +119,10 @@ def train(
     done = position["grasps_done"]
     if done >= config.budget:
         _save(method, final, config, position, log_rows, log_path)
-        _plot_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", config)
+        from fagl_bench.bench.figures import training_curve
+
+        title = f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})"
+        training_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", title)
     return TrainResult(
         config.run_id,
         pd.DataFrame(log_rows),
@@ -256,39 +144,32 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
         for stage_index, stage in enumerate(config.stages):
             stage_end = offset + stage.grasps
             offset = stage_end
-            if done >= stage_end:
-                continue
             objects = load_object_set(stage.objects)
-            maps, failures = None, 0
+            empty = 0
             while done < stage_end:
-                if maps is None or not world.parts_in_workspace() or failures >= MAX_FAILURES:
-                    scenario = load_scenario(_scenario_of(stage, scene_counter))
-                    generate_scene(world, camera, scenario, objects, training_scene_seed(config.seed, scene_counter))
-                    scene_counter += 1
-                    executor.attach()
-                    maps, failures = executor.observe(), 0
-                obs = executor.observation(maps)
-                grasp = method.act(obs, explore=True)
-                outcome = executor.execute(grasp, maps)
-                attempt = outcome.attempt
-                method.record(attempt, obs, executor.observation(outcome.after))
-                stats = method.update()
-                done += 1
-                failures = 0 if attempt.g else failures + 1
-                maps = outcome.next
-                at = {"grasps_done": done, "scene_counter": scene_counter, "stage_index": stage_index}
-                row = {
-                    "stage": stage.objects,
-                    "scenario": scenario.name,
-                    "g": attempt.g,
-                    "explored": bool(getattr(method, "last_explored", False)),
-                    "outcome": attempt.outcome,
-                    "deg_union": attempt.deg_union,
-                    "deg_hw": attempt.deg_hw,
-                    "feedback": method.label(attempt),
-                }
-                if learned(row, stats, at):
-                    return at
+                scenario = load_scenario(stage.scenario_of(scene_counter))
+                generate_scene(world, camera, scenario, objects, training_scene_seed(config.seed, scene_counter))
+                scene_counter += 1
+                episode = Episode(executor, cap=stage_end - done)
+                for step in episode.play(lambda obs: method.act(obs, explore=True)):
+                    attempt = step.attempt
+                    method.record(attempt, step.obs, executor.observation(step.outcome.after))
+                    stats = method.update()
+                    done += 1
+                    at = {"grasps_done": done, "scene_counter": scene_counter, "stage_index": stage_index}
+                    row = {
+                        "stage": stage.objects,
+                        "scenario": scenario.name,
+                        "g": attempt.g,
+                        "explored": bool(getattr(method, "last_explored", False)),
+                        "outcome": attempt.outcome,
+                        "deg_union": attempt.deg.union,
+                        "deg_hw": attempt.deg.hw,
+                        "feedback": method.label(attempt),
+                    }
+                    if learned(row, stats, at):
+                        return at
+                empty = PROTOCOL.count_empty(empty, episode.attempts, f"training scenes of {config.run_id}")
     return {**position, "grasps_done": done, "scene_counter": scene_counter, "stage_index": len(config.stages) - 1}
 
 
@@ -309,13 +190,11 @@ def _learn_offline(method, config: TrainConfig, position: dict, learned, workers
             def budget_left(stage_end=stage_end, first_skip=first_skip) -> int:
                 return stage_end - done + first_skip  # noqa: B023 (the count learned so far, read when asked)
 
-            scenes = collectors.scenes(stage.objects, lambda i, stage=stage: _scenario_of(stage, i), index, budget_left)
+            scenes = collectors.scenes(stage.objects, stage.scenario_of, index, budget_left)
             empty = 0
             try:
                 for index, grasps in scenes:
-                    empty = 0 if grasps else empty + 1
-                    if empty >= 20:
-                        raise FaglError(f"20 training scenes in a row from scene {index - 19} had no part to grasp")
+                    empty = PROTOCOL.count_empty(empty, len(grasps), f"training scenes of {config.run_id}")
                     for j in range(skip, len(grasps)):
                         grasp = grasps[j]
                         method.learn_from(grasp.pop("sample"))
@@ -330,7 +209,7 @@ def _learn_offline(method, config: TrainConfig, position: dict, learned, workers
                         }
                         row = {
                             "stage": stage.objects,
-                            "scenario": _scenario_of(stage, index),
+                            "scenario": stage.scenario_of(index),
                             "explored": True,
                             **grasp,
                         }
@@ -367,39 +246,9 @@ def _check_meta(meta: dict, config: TrainConfig) -> None:
             )
 
 
-def _plot_curve(log: pd.DataFrame, path: Path, config: TrainConfig, window: int = 50) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if log.empty:
-        return
-    w = max(1, min(window, len(log) // 5 or 1))
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
-    ax.plot(log["grasp"], log["g"].astype(float).rolling(w, min_periods=1).mean(), label=f"GSR (running {w})")
-    if "explored" in log:
-        greedy = log[~log["explored"].astype(bool)]
-        ax.plot(
-            greedy["grasp"], greedy["g"].astype(float).rolling(w, min_periods=1).mean(), label="GSR of greedy grasps"
-        )
-    ax.plot(log["grasp"], log["feedback"].rolling(w, min_periods=1).mean(), label="mean feedback R")
-    ax.plot(log["grasp"], log["epsilon"], label="epsilon", linestyle=":")
-    boundary = log.index[log["stage"] != log["stage"].iloc[0]]
-    if len(boundary):
-        ax.axvline(log["grasp"].iloc[boundary[0]], color="gray", linewidth=0.8)
-    ax.set_xlabel("training grasp")
-    ax.set_title(f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})")
-    ax.legend(loc="upper left")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-
-
 def load_trained(results: Path, config: TrainConfig):
     """The trained method for this configuration, from its final checkpoint."""
-    method = build_method(config)
+    method = config.build()
     meta = method.load(final_checkpoint(results, config))
     _check_meta(meta, config)
     return method

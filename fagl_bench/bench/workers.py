@@ -1,17 +1,29 @@
-"""Local worker processes: spawned, and ended at once when their remaining work is not wanted.
+"""Work handed to other processes: spawned local pools, and the one scheduler that takes results back in order.
 
-Workers are spawned, not forked, so no copy of torch's or Bullet's threads is inherited. When a
-pool's queued and running work is to be thrown away (the planned attempts or grasps are in), it
-is not enough to cancel: ProcessPoolExecutor hands each worker its next call before the worker is
-free, so up to workers + 1 calls would still run, competing with the next job for the cores and
-holding the program open at exit. `discard` ends the worker processes instead.
+Workers are spawned, not forked, so no copy of torch's or Bullet's threads is inherited. Scenes
+(evaluation scenes to local processes or Ray actors, FC-GQ-CNN's training scenes to collection
+workers) are handed out by `in_order`: whenever fewer than `in_flight` calls are unfinished, the
+next one is started, up to `ahead` calls not yet taken back; results come back in call order,
+so whoever reads them sees the serial sequence.
+
+When a pool's queued and running work is to be thrown away (the planned attempts or grasps are
+in), it is not enough to cancel: ProcessPoolExecutor hands each worker its next call before the
+worker is free, so up to workers + 1 calls would still run, competing with the next job for the
+cores and holding the program open at exit. `discard` ends the worker processes instead.
 """
 
 from __future__ import annotations
 
 import multiprocessing
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+from fagl_bench.errors import FaglError
+
+
+def check_workers(workers: int) -> None:
+    if workers < 1:
+        raise FaglError(f"--workers must be at least 1, got {workers}")
 
 
 def spawn_pool(workers: int, initializer: Callable | None = None, initargs: tuple = ()) -> ProcessPoolExecutor:
@@ -30,3 +42,32 @@ def discard(pool: ProcessPoolExecutor) -> None:
         process.terminate()
     for process in processes:
         process.join(timeout=10)
+
+
+def in_order(submit: Callable[[int], Future | None], in_flight: int, ahead: int) -> Iterator:
+    """The results of calls 0, 1, 2, ... in that order, however they finish.
+
+    `submit(i)` starts call i and returns its future, or None when call i is not needed yet (it
+    is asked again later); at most `in_flight` started calls are unfinished and at most `ahead`
+    are not yet taken back. Closing the iterator cancels the calls not yet taken back.
+    """
+    pending: dict[int, Future] = {}
+    head = next_call = 0
+    try:
+        while True:
+            while sum(not f.done() for f in pending.values()) < in_flight and len(pending) < ahead:
+                future = submit(next_call)
+                if future is None:
+                    break
+                pending[next_call] = future
+                next_call += 1
+            if head not in pending:
+                raise RuntimeError("in_order: nothing was submitted and nothing is pending")
+            if not pending[head].done():
+                wait([f for f in pending.values() if not f.done()], return_when=FIRST_COMPLETED)
+                continue
+            yield pending.pop(head).result()
+            head += 1
+    finally:
+        for future in pending.values():
+            future.cancel()

@@ -16,11 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.types import Grasp, Observation
-
-PART_HEIGHT_M = 0.003  # a cell higher than this above the tray shows a part
 
 
 class AffordanceAgent:
@@ -58,7 +57,7 @@ class AffordanceAgent:
             if len(rows):  # uniform over the cells that show a part
                 k = int(self.rng.integers(len(rows)))
                 row, col = int(rows[k]), int(cols[k])
-            else:  # uniform over the workspace (DESIGN.md 2)
+            else:  # uniform over the workspace (docs/design.md 2.8)
                 row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
             angle = int(self.rng.integers(self.n_angles))
         else:

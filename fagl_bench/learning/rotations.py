@@ -15,6 +15,8 @@ import math
 import torch
 from torch.nn import functional
 
+N_ROTATIONS = 16  # the turned inputs of the rotation-based peers (VGL, AIN): 22.5 degrees apart
+
 
 def _affine(theta: torch.Tensor, scale_x, scale_y, tx, ty) -> torch.Tensor:
     cos, sin = torch.cos(theta), torch.sin(theta)

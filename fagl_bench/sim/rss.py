@@ -1,10 +1,13 @@
-"""The restorative manipulation of Section IV-D (DESIGN.md 3.3), executed for every grasp.
+"""The restorative manipulation of Section IV-D (docs/design.md 4.1), executed for every grasp.
 
 (1) move to T^l, `l` above T, rotated to phi; (2) descend to T; close; check success by the
 finger distance; (3) lift back to T^l along the same line, g = 1 if the part is still held;
 (4) put it back along the inverse trajectory, open, retreat to T^l and out of the camera's view,
 let the scene settle and capture O^+; (5) grasp it again and (6) carry it out of the workspace.
 On failure the gripper retreats home. DEG compares the color heightmaps of O^- and O^+.
+
+The executor measures and labels nothing: an `Attempt` holds g, the outcome, DEG under every
+normalization and the simulator's truth; `quality.FeedbackConfig.label` makes ADG and feedback.
 
 Free-space moves far above the scene (home to above T and back) jump there directly; every move
 near the parts is simulated, capped in steps.
@@ -17,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fagl_bench.quality import FeedbackConfig, adg, adg_hat, deg, feedback
+from fagl_bench.quality import deg
 from fagl_bench.sim.camera import Camera, Heightmaps, observe
 from fagl_bench.sim.gripper import Gripper, GripperConfig
 from fagl_bench.sim.world import World
@@ -49,15 +52,11 @@ class RestorativeExecutor:
         world: World,
         camera: Camera,
         gripper: GripperConfig | None = None,
-        feedback_config: FeedbackConfig | None = None,
-        deg_norm: str = "union",
         config: RssConfig | None = None,
     ):
         self.world = world
         self.camera = camera
         self.gripper_config = gripper or GripperConfig()
-        self.feedback_config = feedback_config or FeedbackConfig()
-        self.deg_norm = deg_norm
         self.config = config or RssConfig()
         self.gripper: Gripper | None = None
         self.render_s = 0.0
@@ -120,20 +119,11 @@ class RestorativeExecutor:
         else:
             next_maps = after
 
-        p = deg(before.color, after.color)
-        fb = self.feedback_config
-        value = p.value(self.deg_norm)
-        a, a_hat = adg(value), adg_hat(value, fb.c)
         attempt = Attempt(
             grasp=grasp,
             g=g,
             outcome=outcome,
-            deg_hw=p.hw,
-            deg_union=p.union,
-            deg_norm=self.deg_norm,
-            adg=a,
-            adg_hat=a_hat,
-            feedback=feedback(g, a, a_hat, fb.c, fb.r, fb.e),
+            deg=deg(before.color, after.color),
             disturbance=moved,
             grasped_kind=grasped_kind,
             carried_out=carried,

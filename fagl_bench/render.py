@@ -1,0 +1,248 @@
+"""What the command line shows: rich tables, progress bars and heightmap previews.
+
+The presentation layer of `cli.py`: it reads the library's results (tables, run and training
+callbacks) and draws them; it computes nothing the library does not already return.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from rich import box
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+from rich.text import Text
+
+from fagl_bench.errors import ObjectSetWarning
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+@contextmanager
+def one_line_warnings() -> Iterator[None]:
+    """The suite's own warnings (a skipped user object) as one `warning:` line each."""
+    show = warnings.showwarning
+
+    def one_line(message, category, *rest, **kw):
+        if not issubclass(category, ObjectSetWarning):
+            return show(message, category, *rest, **kw)
+        err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+
+    warnings.showwarning = one_line
+    try:
+        yield
+    finally:
+        warnings.showwarning = show
+
+
+def wide(width: int) -> Console:
+    """The console, at least `width` columns wide when the output is not a terminal."""
+    return console if console.is_terminal else Console(width=max(console.width, width))
+
+
+def heightmap_preview(color, width: int = 56) -> Text:
+    """The color heightmap as terminal text: two pixels per character cell (upper half block)."""
+    import cv2
+
+    height = 2 * round(width * color.shape[0] / color.shape[1] / 2)
+    small = cv2.resize(color, (width, height), interpolation=cv2.INTER_AREA)
+    text = Text()
+    for r in range(0, height, 2):
+        for c in range(width):
+            top, bottom = small[r, c], small[r + 1, c]
+            text.append("\u2580", style=f"rgb({top[0]},{top[1]},{top[2]}) on rgb({bottom[0]},{bottom[1]},{bottom[2]})")
+        text.append("\n")
+    return text
+
+
+def object_table(name: str, rows: list[dict]) -> Table:
+    table = Table(title=f"object set '{name}' ({len(rows)} kinds)")
+    table.add_column("kind", no_wrap=True)
+    for col in ("size (mm)", "mass g", "vol cm3", "coll/vis"):
+        table.add_column(col, justify="right", no_wrap=True)
+    for r in rows:
+        ratio = r["collision_volume_cm3"] / r["volume_cm3"] if r["volume_cm3"] else float("nan")
+        extent = "x".join(f"{v:.0f}" for v in r["extent_mm"])
+        table.add_row(r["name"], extent, f"{r['mass_g']:.1f}", f"{r['volume_cm3']:.2f}", f"{ratio:.2f}")
+    return table
+
+
+def scene_table(report, seed: int) -> Table:
+    table = Table(title=f"{report.scene.scenario} scene of '{report.scene.objects}' parts, seed {seed}")
+    for col in ("#", "kind", "x (mm)", "y (mm)", "z (mm)", "visible px"):
+        table.add_column(col, justify="left" if col == "kind" else "right")
+    for i, (part, pixels) in enumerate(zip(report.scene.parts, report.visible_pixels)):
+        x, y, z = (v * 1000 for v in part.position)
+        table.add_row(str(i), part.kind, f"{x:.0f}", f"{y:.0f}", f"{z:.0f}", str(pixels))
+    return table
+
+
+def methods_table(specs) -> Table:
+    table = Table(title="methods")
+    for col in ("method", "inputs", "feedback", "learned", "description"):
+        table.add_column(col, no_wrap=col != "description")
+    for spec in specs:
+        table.add_row(spec.name, spec.inputs, spec.feedback, "yes" if spec.learned else "no", spec.description)
+    return table
+
+
+def summary_table(summary, which: str, reference: dict | None, key) -> None:
+    """Print a Table I-III summary with intervals (and the paper's rows beside ours)."""
+    from fagl_bench.bench.tables import format_cell
+
+    title = (
+        f"{which}: {summary.objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
+        "± half the 95 % bootstrap interval; mm: mean true displacement of the other parts"
+    )
+    out = Table(title=title, box=box.SIMPLE_HEAD)
+    out.add_column("method", no_wrap=True)
+    short = {"single": "single", "scattered": "scatter", "cluttered": "clutter"}
+    columns = (("GSR", True), ("AADG", True), ("F", True), ("disturbance_mm", False))  # AADG|g=1: markdown, csv
+    heading = {"disturbance_mm": "mm"}
+    for s in summary.scenarios:
+        for metric, _ in columns:
+            out.add_column(f"{short.get(s, s)}\n{heading.get(metric, metric)}", justify="right", no_wrap=True)
+    for method in summary.methods:
+        cells = []
+        for s in summary.scenarios:
+            values = summary.cells.get((method, s))
+            for metric, ci in columns:
+                if metric == "disturbance_mm":
+                    cells.append("-" if not values else f"{values[metric]:.1f}")
+                else:
+                    cells.append(format_cell(values, metric, ci=ci, compact=True))
+        out.add_row(method, *cells)
+        if reference is not None and any((key(method), s) in reference for s in summary.scenarios):
+            cells = []
+            for s in summary.scenarios:
+                values = reference.get((key(method), s))
+                cells += [format_cell(values, m) if m in ("GSR", "AADG", "F") else "" for m, _ in columns]
+            out.add_row(f"[dim]  paper {key(method)}[/]", *[f"[dim]{c}[/]" for c in cells])
+    wide(170).print(out)
+    ns = sorted({int(v["n"]) for v in summary.cells.values()})
+    seeds = sorted({int(v["seeds"]) for v in summary.cells.values()})
+    console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
+
+
+def outcome_table(shares) -> None:
+    out = Table(title="attempts by outcome (share of each cell's attempts)", box=box.SIMPLE_HEAD)
+    for col in ("method", "scenario", *shares.columns):
+        out.add_column(col, justify="left" if col in ("method", "scenario") else "right", no_wrap=True)
+    for (method, scenario), values in shares.iterrows():
+        out.add_row(method, scenario, *[f"{v:.2f}" if k != "n" else f"{int(v)}" for k, v in values.items()])
+    wide(140).print(out)
+
+
+def print_scene(report, seed: int, preview: bool) -> None:
+    """What `fagl-bench scenes` built and wrote."""
+    console.print(scene_table(report, seed))
+    if preview and console.is_terminal and console.color_system is not None:
+        console.print(heightmap_preview(report.heightmaps.color))
+    source = "committed evaluation scene" if report.fixed else "generated"
+    console.print(
+        f"{source}: {len(report.scene.parts)} parts, built in {report.build_s:.2f} s; "
+        f"render + heightmaps {report.observe_s * 1000:.0f} ms"
+    )
+    for path in report.files:
+        console.print(f"  wrote {path}")
+
+
+def print_run(result, config) -> None:
+    """One line for a finished (or already stored) evaluation run."""
+    rate = len(result.rows) / max(result.wall_s, 1e-9)
+    stored = "already stored (--force runs it again)" if result.skipped else f"{rate:.2f} attempts/s"
+    console.print(
+        f"{result.run_id}: {len(result.rows)} attempts, GSR {result.gsr:.2f}, "
+        f"AADG {result.aadg:.2f} ({config.deg_norm} DEG); {stored}",
+        highlight=False,
+    )
+
+
+def print_training(result, config) -> None:
+    """One line for a finished (or already trained) training run."""
+    if result.wall_s == 0.0:
+        console.print(f"already trained: {result.checkpoint}")
+        return
+    log = result.log
+    resumed = f" (resumed at {result.resumed_from})" if result.resumed_from else ""
+    rate = (result.grasps - result.resumed_from) / max(result.wall_s, 1e-9)
+    console.print(
+        f"{result.run_id}: {result.grasps}/{config.budget} grasps{resumed}, {rate:.2f} grasps/s; "
+        f"last 100: GSR {log['g'].tail(100).mean():.2f}, mean R {log['feedback'].tail(100).mean():.2f}; "
+        f"checkpoint {result.checkpoint}",
+        highlight=False,
+    )
+
+
+def print_study_plan(jobs, results, workers: int, what: str) -> None:
+    from fagl_bench.bench import study
+
+    left = study.remaining_s(jobs, results, workers=workers)
+    todo = sum(not study.job_done(j, results) for j in jobs)
+    console.print(f"{what}: {len(jobs)} jobs, {todo} to run, about {left / 60:.0f} min on 2 cores", highlight=False)
+
+
+def print_study(wall_s: float, folder) -> None:
+    console.print(f"study done in {wall_s / 60:.1f} min; tables and figures in {folder}", highlight=False)
+    for number in ("I", "II", "III"):
+        console.print(f"\nTable {number}\n" + (folder / f"table_{number}.md").read_text(), highlight=False)
+
+
+@contextmanager
+def run_progress(config) -> Iterator[tuple]:
+    """A bar for one evaluation run: yields (on_attempt, on_train_grasp) callbacks for `run_benchmark`."""
+    from fagl_bench.bench.tables import object_set_name
+
+    label = f"{config.label} / {config.scenario} / {object_set_name(config.objects)}"
+    total = config.attempts
+    successes: list[bool] = []
+    with Progress(
+        TextColumn(label),
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("GSR {task.fields[gsr]}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    ) as progress:
+        task = progress.add_task("", total=total, gsr="-")
+
+        def advance(row: dict) -> None:
+            successes.append(row["g"])
+            progress.update(task, advance=1, description="", gsr=f"{sum(successes) / len(successes):.2f}")
+
+        def trained(row: dict) -> None:  # a learned method without a checkpoint trains first
+            progress.update(task, description=f"training {row['grasp']}")
+
+        yield advance, trained
+
+
+@contextmanager
+def train_progress(config) -> Iterator:
+    """A bar for one training run: yields the per-grasp callback (running GSR, R, loss, epsilon)."""
+    run_id, total = config.run_id, config.budget
+    window: list[dict] = []
+    stats = "GSR {task.fields[gsr]}  R {task.fields[r]}  loss {task.fields[loss]}  eps {task.fields[eps]}"
+    columns = (TextColumn(f"train {run_id}"), BarColumn(), MofNCompleteColumn(), TextColumn(stats))
+    with Progress(*columns, TimeElapsedColumn(), console=console, transient=True) as progress:
+        task = progress.add_task("train", total=total, gsr="-", r="-", loss="-", eps="-")
+
+        def advance(row: dict) -> None:
+            window.append(row)
+            recent = window[-50:]
+            losses = [r["loss"] for r in recent if r["loss"] == r["loss"]]
+            progress.update(
+                task,
+                completed=row["grasp"],
+                gsr=f"{sum(r['g'] for r in recent) / len(recent):.2f}",
+                r=f"{sum(r['feedback'] for r in recent) / len(recent):.2f}",
+                loss=f"{sum(losses) / len(losses):.3f}" if losses else "-",
+                eps=f"{row['epsilon']:.2f}",
+            )
+
+        yield advance

@@ -1,0 +1,170 @@
+"""The protocol's rules, each where it lives: the episode loop, the retry memory, seeds, the
+registry's privileges, the hw DEG path, learned methods on several workers, and the ablation."""
+
+from __future__ import annotations
+
+import multiprocessing
+from dataclasses import asdict
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from fagl_bench.bench.episode import PROTOCOL, Episode, Protocol
+from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, evaluate
+from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
+from fagl_bench.bench.run import run_benchmark
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.train import final_checkpoint
+from fagl_bench.cli import app
+from fagl_bench.config import TEST_SEED_BASE
+from fagl_bench.errors import FaglError
+from fagl_bench.fagl import FaglConfig, FaglMethod
+from fagl_bench.methods import MethodContext, RetryMemory, make_method
+from fagl_bench.quality import FeedbackConfig
+from fagl_bench.sim.scenes import eval_seeds, load_or_generate
+from fagl_bench.types import Grasp, Observation
+from tests.helpers import make_attempt
+
+from .test_resume_parallel import comparable
+
+
+def _scene(runner: SceneRunner, index: int = 0) -> None:
+    seed = eval_seeds(runner.scenario)[index]
+    load_or_generate(runner.world, runner.camera, runner.scenario, runner.objects, seed)
+
+
+def _into_the_corner(obs: Observation) -> Grasp:  # an empty tray corner: always no contact
+    return Grasp(-0.2, -0.2, 0.01, 0.0, pixel=(223, 0, 0))
+
+
+@pytest.mark.parametrize("limit", [PROTOCOL.max_failures_in_a_row, 3])
+def test_a_scene_ends_after_the_failure_limit(limit):
+    runner = SceneRunner(EvalConfig("random", "scattered"))
+    try:
+        _scene(runner)
+        parts = len(runner.world.parts_in_workspace())
+        episode = Episode(runner.executor, protocol=Protocol(max_failures_in_a_row=limit))
+        steps = list(episode.play(_into_the_corner))
+        assert len(steps) == limit and all(not s.attempt.g for s in steps)
+        assert episode.given_up and not episode.cleared and len(runner.world.parts_in_workspace()) == parts
+        assert [s.index for s in steps] == list(range(limit))
+    finally:
+        runner.close()
+
+
+def test_an_episode_stops_at_its_cap_and_when_the_scene_is_cleared():
+    runner = SceneRunner(EvalConfig("oracle", "single"))
+    try:
+        _scene(runner)
+        assert len(list(Episode(runner.executor, cap=1).play(_into_the_corner))) == 1
+        _scene(runner)
+        episode = Episode(runner.executor)
+        steps = list(episode.play(lambda obs: runner.method.act(obs)))
+        assert episode.cleared and steps[-1].attempt.g and steps[-1].attempt.carried_out
+    finally:
+        runner.close()
+
+
+def test_the_empty_scene_guard_stops_a_broken_scenario(monkeypatch):
+    assert PROTOCOL.count_empty(5, attempts=2, what="x") == 0
+    with pytest.raises(FaglError, match="20 scenes in a row"):
+        PROTOCOL.count_empty(PROTOCOL.max_empty_scenes - 1, attempts=0, what="x")
+    played = []
+    monkeypatch.setattr(SceneRunner, "play", lambda self, seed, *a, **k: played.append(seed) or [])
+    with pytest.raises(FaglError, match="scenario 'single': 20 scenes in a row had no part"):
+        evaluate(EvalConfig("random", "single", attempts=5))
+    assert len(played) == PROTOCOL.max_empty_scenes
+
+
+def test_the_retry_memory_blocks_what_failed_until_the_scene_changes():
+    color = np.full((224, 224, 3), 30, np.uint8)
+    color[100:140, 100:140] = 200
+    memory = RetryMemory(radius_px=2)
+    memory.see(Observation(color, np.zeros((224, 224), np.float32)))
+    memory.remember(120, 120)
+    memory.see(Observation(color.copy(), np.zeros((224, 224), np.float32)))  # unchanged: still tried
+    blocked = memory.blocked((224, 224))
+    assert blocked[118:123, 118:123].all() and blocked.sum() == 25 and memory.is_blocked(122, 118)
+    assert not memory.is_blocked(123, 120)
+    moved = color.copy()
+    moved[100:140, 100:140] = 30  # the part is gone: a new scene, nothing is blocked
+    memory.see(Observation(moved, np.zeros((224, 224), np.float32)))
+    assert not memory.tried and not memory.blocked((224, 224)).any()
+
+
+def test_a_greedy_method_does_not_repeat_a_grasp_on_an_unchanged_scene():
+    method = FaglMethod(MethodContext(seed=3), FaglConfig())
+    rng = np.random.default_rng(0)
+    obs = Observation(rng.integers(0, 255, (224, 224, 3), dtype=np.uint8), np.zeros((224, 224), np.float32))
+    first, second = method.act(obs), method.act(obs)
+    assert max(abs(first.pixel[0] - second.pixel[0]), abs(first.pixel[1] - second.pixel[1])) > method.memory.radius
+    method.begin_scene(1)  # a new scene forgets: the first choice again
+    assert method.act(obs).pixel == first.pixel
+
+
+def test_training_scenes_never_use_a_test_seed():
+    seeds = [training_scene_seed(seed, index) for seed in (0, 1, 9, 10**6, 10**9) for index in (0, 1, 10**5, 10**7)]
+    assert all(0 <= s < TEST_SEED_BASE for s in seeds)
+    assert len({training_scene_seed(0, i) for i in range(1000)}) == 1000
+    assert min(eval_seeds(SceneRunner(EvalConfig("random", "single")).scenario)) >= TEST_SEED_BASE
+
+
+def test_only_a_privileged_method_is_handed_the_world(world):
+    assert make_method("random", MethodContext(world=world)).context.world is None
+    assert make_method("fagl", MethodContext(world=world), FaglConfig()).context.world is None
+    assert make_method("oracle", MethodContext(world=world)).context.world is world
+
+
+def test_the_hw_normalization_drives_the_labels_when_asked(tmp_path):
+    rows = run_benchmark(EvalConfig("random", "scattered", attempts=4, deg_norm="hw"), tmp_path).rows
+    assert (rows["deg_norm"] == "hw").all()
+    assert np.allclose(rows["adg"], 1 - rows["deg_hw"]) and not np.allclose(rows["adg"], 1 - rows["deg_union"])
+    lone_nudge = make_attempt(True, deg_union=0.9, deg_hw=0.01)  # many of few foreground pixels changed
+    assert FeedbackConfig(deg_norm="hw").label(lone_nudge).feedback == pytest.approx(1.75)
+    assert FeedbackConfig().label(lone_nudge).feedback == 0.5
+    assert FaglMethod(MethodContext(), FaglConfig(deg_norm="hw")).label(lone_nudge) == pytest.approx(1.75)
+
+
+def _stored_untrained_fagl(results, delta: float = 1.0) -> TrainConfig:
+    """A FAGL checkpoint as training would store it (its weights untrained: these tests are about
+    the harness around a checkpoint, not about learning)."""
+    ResultStore.open(results)
+    config = TrainConfig("fagl", "smoke", delta=delta)
+    method = config.build()
+    meta = {"train_config": asdict(config), "grasps_done": config.budget, "budget": config.budget}
+    method.save(final_checkpoint(results, config), meta)
+    return config
+
+
+def test_a_learned_method_on_two_workers_gives_the_serial_rows(tmp_path):
+    _stored_untrained_fagl(tmp_path)
+    config = EvalConfig("fagl", "scattered", attempts=6, profile="smoke")
+    serial = evaluate(config, method=_load(tmp_path, config))
+    parallel = run_benchmark(config, tmp_path, workers=2).rows
+    assert len(parallel) == 6
+    assert comparable(parallel.to_dict("records")).equals(comparable(serial))
+    assert not multiprocessing.active_children()
+
+
+def _load(results, config: EvalConfig):
+    from fagl_bench.bench.train import load_trained
+
+    return load_trained(results, config.train_config())
+
+
+def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
+    for delta in (1.0, 2.0):
+        _stored_untrained_fagl(tmp_path, delta)
+    args = ["ablate", "--delta", "2", "--scenario", "single", "--attempts", "3", "--profile", "smoke"]
+    result = CliRunner().invoke(app, [*args, "--results", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert "Table III" in result.output and "fagl-lite-smoke-d1" in result.output and "d2" in result.output
+    from fagl_bench.bench.tables import stored_rows
+
+    rows = stored_rows(tmp_path)
+    assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
+    base = FeedbackConfig()
+    for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
+        attempt = make_attempt(bool(row.g), deg_union=row.deg_union, deg_hw=row.deg_hw)
+        assert row.feedback == base.label(attempt).feedback
