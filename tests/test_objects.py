@@ -150,3 +150,172 @@ def test_degenerate_mesh_is_rejected(tmp_path):
     )
     with pytest.raises(ObjectSetError, match="not a closed mesh"):
         load_object_set(str(tmp_path))
+
+
+# --- object folders as they ship (one subfolder per object) -------------------------------------
+
+BOLT = (0.06, 0.02, 0.01)  # the bolt's mesh, unscaled; its URDF scales it by one half
+
+
+def _urdf(mesh: str, scale: str = "1 1 1", inertial: str = "0 0 0", rpy: str = "0 0 0") -> str:
+    geometry = f'<geometry><mesh filename="{mesh}" scale="{scale}"/></geometry>'
+    return (
+        f'<robot name="part"><link name="base"><inertial><origin xyz="{inertial}" rpy="{rpy}"/><mass value="0.05"/>'
+        '<inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>'
+        f"<visual>{geometry}</visual><collision>{geometry}</collision></link></robot>"
+    )
+
+
+def _nan_obj(path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mesh = box_mesh(0.02, 0.02, 0.02)
+    write_obj(path, {"part": TriMesh(np.vstack([mesh.vertices[:-1], [np.nan, 0.0, 0.0]]), mesh.faces)})
+
+
+def _nested_folder(root):
+    """bolt/bolt.urdf (its mesh in bolt/meshes/, scaled by 0.5), gear/model.obj beside its textures, plate.stl."""
+    import trimesh
+
+    (root / "bolt" / "meshes").mkdir(parents=True)
+    write_obj(root / "bolt" / "meshes" / "bolt.obj", {"bolt": box_mesh(*BOLT)})
+    centre = " ".join(str(v / 4) for v in BOLT)  # the centre of the scaled mesh: the URDF's inertial origin
+    (root / "bolt" / "bolt.urdf").write_text(_urdf("meshes/bolt.obj", "0.5 0.5 0.5", centre))
+    (root / "gear").mkdir()
+    write_obj(root / "gear" / "model.obj", {"gear": box_mesh(0.03, 0.03, 0.008)})
+    (root / "gear" / "model.mtl").write_text("newmtl material_0\nmap_Kd texture.png\n")
+    (root / "gear" / "texture.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    trimesh.creation.box(extents=(0.03, 0.03, 0.008)).export(root / "gear" / "nontextured.stl")  # as YCB ships
+    trimesh.creation.box(extents=(0.04, 0.03, 0.01)).export(root / "plate.stl")
+    return root
+
+
+def test_nested_object_folders(tmp_path):
+    kinds = {k.name: k for k in load_object_set(str(_nested_folder(tmp_path))).kinds}
+    assert sorted(kinds) == ["bolt", "gear", "plate"]
+    bolt = kinds["bolt"]
+    assert bolt.urdf_path is not None and bolt.mass_kg == pytest.approx(0.05)
+    np.testing.assert_allclose(bolt.extent_m, np.multiply(BOLT, 0.5), atol=1e-6)  # the URDF's scale
+    np.testing.assert_allclose(bolt.bounds_m[1], np.multiply(BOLT, 0.25), atol=1e-6)  # about the centre of mass
+    np.testing.assert_allclose(bolt.bounds_m[0], np.multiply(BOLT, -0.25), atol=1e-6)
+    np.testing.assert_allclose(kinds["gear"].extent_m, (0.03, 0.03, 0.008), atol=1e-6)
+    assert kinds["gear"].mass_kg == pytest.approx(0.03 * 0.03 * 0.008 * STEEL_DENSITY)
+    np.testing.assert_allclose(kinds["plate"].extent_m, (0.04, 0.03, 0.01), atol=1e-6)
+
+
+def test_a_urdf_and_the_mesh_it_names_are_one_part(tmp_path):
+    """pybullet_data's random_urdfs files in one flat folder: 100.urdf names 100.obj."""
+    write_obj(tmp_path / "100.obj", {"blob": box_mesh(2.0, 2.0, 2.0)})  # 2 m: only the URDF's scale makes it a part
+    (tmp_path / "100.mtl").write_text("newmtl blockmat\n")
+    (tmp_path / "100.urdf").write_text(_urdf("100.obj", "0.015 0.015 0.015"))
+    (kind,) = load_object_set(str(tmp_path)).kinds
+    assert kind.name == "100" and kind.urdf_path is not None
+    np.testing.assert_allclose(kind.extent_m, (0.03, 0.03, 0.03), atol=1e-6)
+
+
+def test_shared_names_take_their_relative_paths(tmp_path):
+    """Two resolutions of two YCB objects, and a third object with one: only shared names get longer."""
+    for rel in ("002_can/google_16k", "002_can/poisson", "003_box/google_16k", "004_mug/google_16k", "004_mug/poisson"):
+        (tmp_path / rel).mkdir(parents=True)
+        write_obj(tmp_path / rel / "textured.obj", {"part": box_mesh(0.02, 0.02, 0.02)})
+    write_obj(tmp_path / "005_bolt.obj", {"part": box_mesh(0.02, 0.01, 0.01)})
+    names = [k.name for k in load_object_set(str(tmp_path)).kinds]
+    assert names == [
+        "002_can/google_16k",
+        "002_can/poisson",
+        "003_box",
+        "004_mug/google_16k",
+        "004_mug/poisson",
+        "005_bolt",
+    ]
+
+
+def test_same_name_side_by_side_is_told_apart_by_its_suffix(tmp_path):
+    import trimesh
+
+    write_obj(tmp_path / "gear.obj", {"gear": box_mesh(0.02, 0.02, 0.01)})
+    trimesh.creation.box(extents=(0.02, 0.02, 0.01)).export(tmp_path / "gear.stl")
+    (tmp_path / "gear").mkdir()
+    write_obj(tmp_path / "gear" / "model.obj", {"gear": box_mesh(0.03, 0.03, 0.01)})
+    names = [k.name for k in load_object_set(str(tmp_path)).kinds]
+    assert names == ["gear/model.obj", "gear.obj", "gear.stl"]
+
+
+def test_unusable_meshes_are_skipped_with_one_warning_each(tmp_path):
+    import warnings
+
+    from fagl_bench.errors import ObjectSetWarning
+
+    root = _nested_folder(tmp_path)
+    _nan_obj(root / "broken" / "model.obj")
+    _nan_obj(root / "rivet" / "meshes" / "rivet.obj")
+    (root / "rivet" / "rivet.urdf").write_text(_urdf("meshes/rivet.obj", "0.5 0.5 0.5"))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        kinds = load_object_set(str(root)).kinds
+    assert sorted(k.name for k in kinds) == ["bolt", "gear", "plate"]
+    lines = sorted(str(w.message) for w in caught if issubclass(w.category, ObjectSetWarning))
+    assert len(lines) == 2 and all("\n" not in line and line.endswith("skipped") for line in lines)
+    assert "broken/model.obj has NaN or infinite vertices" in lines[0]
+    assert "rivet.urdf uses" in lines[1] and "rivet.obj, which has NaN" in lines[1]
+    assert issubclass(ObjectSetWarning, UserWarning)
+
+
+@pytest.mark.parametrize(
+    "mesh,reason",
+    [
+        (None, "NaN or infinite vertices"),
+        (box_mesh(0.02, 0.02, 0.0), "encloses no volume"),  # 12 triangles, all in one plane
+        (TriMesh(np.eye(3) * 0.02, np.array([[0, 1, 2], [0, 2, 1]])), "fewer than 4 triangles"),
+    ],
+)
+def test_a_folder_with_no_usable_mesh_is_an_error(tmp_path, mesh, reason):
+    if mesh is None:
+        _nan_obj(tmp_path / "part" / "model.obj")
+    else:
+        (tmp_path / "part").mkdir()
+        write_obj(tmp_path / "part" / "model.obj", {"part": mesh})
+    with pytest.raises(ObjectSetError, match=f"holds no usable part: .*part/model.obj .*{reason}") as info:
+        load_object_set(str(tmp_path))
+    assert "\n" not in str(info.value)
+
+
+def test_scaled_urdf_spawns_at_its_centre_of_mass_and_rests_at_half_size(tmp_path, world):
+    kind = load_object_set(str(_nested_folder(tmp_path))).kind("bolt")
+    position = (0.02, -0.01, 0.05)
+    body = world.add_part(kind, position)
+    # the URDF's inertial origin lies off its link origin, yet the centre of mass is where it was put
+    assert world.pose(body).position == pytest.approx(position, abs=1e-9)
+    world.settle()
+    # 5 mm thick, half of 10 mm: its centre rests 2.5 mm up, plus PyBullet's convex margin (about 1 mm)
+    assert 0.0025 <= world.pose(body).position[2] <= 0.0045
+    lo, hi = world.bounds(body)  # PyBullet's AABB: the scaled 30 x 10 mm, some 8 mm loose (unscaled: 68 x 28)
+    assert hi[0] - lo[0] < 0.05 and hi[1] - lo[1] < 0.024
+
+
+def test_urdf_inertial_frame_becomes_the_part_frame(tmp_path, world):
+    """A turned and offset inertial frame: bounds, spawn position and orientation all refer to it."""
+    write_obj(tmp_path / "bar.obj", {"bar": box_mesh(0.04, 0.02, 0.01)})
+    (tmp_path / "bar.urdf").write_text(_urdf("bar.obj", inertial="0.02 0.01 0.005", rpy="0 0 0.5"))
+    kind = load_object_set(str(tmp_path)).kind("bar")
+    c, s = np.cos(0.5), np.sin(0.5)
+    corners = box_mesh(0.04, 0.02, 0.01).vertices - (0.02, 0.01, 0.005)
+    in_frame = corners @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])  # R^T applied to each row
+    np.testing.assert_allclose(kind.bounds_m, (in_frame.min(axis=0), in_frame.max(axis=0)), atol=1e-6)
+    body = world.add_part(kind, (0.0, 0.0, 0.05))
+    pose = world.pose(body)
+    assert pose.position == pytest.approx((0.0, 0.0, 0.05), abs=1e-9)
+    assert pose.orientation == pytest.approx((0.0, 0.0, 0.0, 1.0), abs=1e-9)
+
+
+def test_the_cli_says_a_skipped_mesh_in_one_warning_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+
+    root = _nested_folder(tmp_path)
+    _nan_obj(root / "broken" / "model.obj")
+    result = CliRunner().invoke(app, ["objects", "--set", str(root), "--json"])
+    assert result.exit_code == 0, result.output
+    warning = [line for line in result.output.splitlines() if line.startswith("warning:")]
+    assert len(warning) == 1 and "broken/model.obj has NaN" in warning[0] and warning[0].endswith("skipped")
+    assert "Traceback" not in result.output and "ObjectSetWarning" not in result.output

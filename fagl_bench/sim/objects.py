@@ -8,22 +8,30 @@ the centre of mass, the smallest extent is vertical) and its surface properties.
 from __future__ import annotations
 
 import json
-import tempfile
+import warnings
 import zlib
-from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cache
 from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.errors import ObjectSetError
-from fagl_bench.sim.meshes import TriMesh, hull_volume, mass_properties, read_obj_groups, write_obj
+from fagl_bench.errors import ObjectSetError, ObjectSetWarning
+from fagl_bench.sim.kinds import (
+    MESH_SUFFIXES,
+    STEEL_DENSITY,
+    STEEL_FRICTION,
+    ObjectKind,
+    ObjectSet,
+    UnusableObject,
+    cache_dir,
+    load_user_mesh,
+)
+from fagl_bench.sim.meshes import TriMesh, hull_volume, mass_properties, write_obj
+
+__all__ = ["ObjectKind", "ObjectSet", "ObjectSetWarning", "load_object_set", "block_color"]
 
 BUILTIN_SETS = ("blocks", "seen", "unseen")
-MESH_SUFFIXES = (".obj", ".stl")
-STEEL_DENSITY = 7850.0
-STEEL_FRICTION = (0.5, 0.002, 0.0005)  # lateral, spinning, rolling
 FIT_LONGEST_M = 0.08  # --fit-gripper scales a user mesh so that its longest side is 8 cm
 # Saturated, light toy-block colours: every one is brighter in grayscale than the dark tray.
 BLOCK_PALETTE = (
@@ -40,76 +48,18 @@ BLOCK_PALETTE = (
 )
 
 
-@dataclass(frozen=True)
-class ObjectKind:
-    """One kind of part. Lengths in metres, in the part's resting frame (origin = centre of mass)."""
-
-    name: str
-    set_name: str
-    visual_path: Path | None
-    collision_path: Path | None
-    urdf_path: Path | None
-    bounds_m: tuple[tuple[float, float, float], tuple[float, float, float]]
-    mass_kg: float
-    inertia_diag: tuple[float, float, float] | None
-    volume_m3: float
-    collision_volume_m3: float
-    color: tuple[float, float, float, float] | None  # None: a block drawn per scene, or a URDF's own
-    friction: tuple[float, float, float]
-
-    @property
-    def extent_m(self) -> np.ndarray:
-        lo, hi = np.asarray(self.bounds_m[0]), np.asarray(self.bounds_m[1])
-        return hi - lo
-
-    @cached_property
-    def points(self) -> np.ndarray | None:
-        """Vertices of the collision pieces in the part's frame (None for a URDF kind)."""
-        if self.collision_path is None:
-            return None
-        return np.concatenate([m.vertices for m in read_obj_groups(self.collision_path).values()])
-
-    @property
-    def random_color(self) -> bool:
-        """True for toy blocks, whose colour is drawn per scene."""
-        return self.color is None and self.urdf_path is None
-
-    @property
-    def radius_xy_m(self) -> float:
-        """Radius of the smallest origin-centred circle that holds the part's footprint at any yaw."""
-        lo, hi = np.asarray(self.bounds_m[0][:2]), np.asarray(self.bounds_m[1][:2])
-        return float(np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))))
-
-    def summary(self) -> dict:
-        return {
-            "name": self.name,
-            "set": self.set_name,
-            "extent_mm": [round(float(v) * 1000, 1) for v in self.extent_m],
-            "mass_g": round(self.mass_kg * 1000, 1),
-            "volume_cm3": round(self.volume_m3 * 1e6, 2),
-            "collision_volume_cm3": round(self.collision_volume_m3 * 1e6, 2),
-            "color": None if self.color is None else list(self.color),
-        }
-
-
-@dataclass(frozen=True)
-class ObjectSet:
-    name: str
-    kinds: tuple[ObjectKind, ...]
-
-    def kind(self, name: str) -> ObjectKind:
-        for k in self.kinds:
-            if k.name == name:
-                return k
-        raise ObjectSetError(f"object set '{self.name}' has no kind '{name}'")
-
-
 def objects_root() -> Path:
     return Path(str(files("scenarios"))) / "objects"
 
 
 def load_object_set(spec: str, fit_gripper: bool = False) -> ObjectSet:
-    """A built-in set by name (`blocks`, `seen`, `unseen`) or a folder of .urdf / .obj / .stl files."""
+    """A built-in set by name (`blocks`, `seen`, `unseen`), or a folder of .urdf / .obj / .stl files
+    (with object subfolders: see `user_objects`), or one such file.
+
+    A file that is not a usable part (unreadable, NaN vertices, fewer than 4 triangles, no volume,
+    an unloadable URDF) is skipped with an `ObjectSetWarning`, or, where nothing usable is left,
+    makes an ObjectSetError that names what was skipped.
+    """
     if spec in BUILTIN_SETS:
         return _builtin_set(spec)
     path = Path(spec).expanduser()
@@ -147,63 +97,37 @@ def _builtin_set(name: str) -> ObjectSet:
 
 
 def _user_set(path: Path, fit_gripper: bool) -> ObjectSet:
+    from fagl_bench.sim.user_objects import Candidate, find_parts, urdf_kind
+
     if path.is_file():
-        candidates = [path]
+        if path.suffix.lower() not in (*MESH_SUFFIXES, ".urdf"):
+            raise ObjectSetError(f"{path} is not a mesh (.obj, .stl) or a .urdf file")
+        candidates = [Candidate(path, path.stem, path.stem)]
     else:
-        candidates = sorted(p for p in path.iterdir() if p.suffix.lower() in (*MESH_SUFFIXES, ".urdf"))
+        candidates = find_parts(path)
     if not candidates:
-        raise ObjectSetError(f"{path} holds no .urdf, .obj or .stl files")
-    kinds = []
-    for file in candidates:
-        if file.suffix.lower() == ".urdf":
-            kinds.append(_urdf_kind(file, path.name))
-        elif file.suffix.lower() in MESH_SUFFIXES:
-            kinds.append(_mesh_kind(file, path.name, fit_gripper))
-        else:
-            raise ObjectSetError(f"{file} is not a mesh (.obj, .stl) or a .urdf file")
-    names = [k.name for k in kinds]
-    if len(set(names)) != len(names):
-        raise ObjectSetError(f"{path}: two files share a name; kinds are named by file stem")
+        raise ObjectSetError(f"{path} holds no .urdf, .obj or .stl files (nor do its subfolders)")
+    kinds, skipped = [], []
+    for c in candidates:
+        try:
+            if c.file.suffix.lower() == ".urdf":
+                kinds.append(urdf_kind(c.file, path.name, c.name))
+            else:
+                kinds.append(_mesh_kind(c.file, path.name, fit_gripper, c.name))
+        except UnusableObject as exc:
+            skipped.append(f"{c.file} {exc}")
+    if not kinds:
+        more = f"; and {len(skipped) - 3} more" if len(skipped) > 3 else ""
+        raise ObjectSetError(
+            skipped[0] if path.is_file() else f"{path} holds no usable part: {'; '.join(skipped[:3])}{more}"
+        )
+    for line in skipped:
+        warnings.warn(f"{line}: skipped", ObjectSetWarning, stacklevel=3)
     return ObjectSet(path.name, tuple(kinds))
 
 
-@cache
-def _cache_dir() -> Path:
-    """One temporary folder per process for the recentred copies of user meshes."""
-    return Path(tempfile.mkdtemp(prefix="fagl-bench-meshes-"))
-
-
-def _load_user_mesh(file: Path) -> tuple[TriMesh, list[TriMesh]]:
-    """The visual mesh and its convex pieces (an OBJ's ``o`` groups, else the convex hull)."""
-    try:
-        if file.suffix.lower() == ".obj":
-            groups = read_obj_groups(file)
-            mesh = _concat(list(groups.values()))
-            pieces = list(groups.values()) if len(groups) > 1 else [mesh]
-        else:
-            import trimesh
-
-            loaded = trimesh.load(file, force="mesh", process=True)
-            mesh = TriMesh(np.asarray(loaded.vertices, np.float64), np.asarray(loaded.faces, np.int64))
-            pieces = [mesh]
-    except Exception as exc:  # noqa: BLE001 - any parse failure means "not a mesh"
-        raise ObjectSetError(f"{file} is not a readable mesh ({type(exc).__name__}: {exc})") from None
-    if len(mesh.faces) < 4 or not np.isfinite(mesh.vertices).all():
-        raise ObjectSetError(f"{file} is not a closed mesh (fewer than 4 triangles)")
-    return mesh, pieces
-
-
-def _concat(meshes: list[TriMesh]) -> TriMesh:
-    vertices, faces, offset = [], [], 0
-    for m in meshes:
-        vertices.append(m.vertices)
-        faces.append(m.faces + offset)
-        offset += len(m.vertices)
-    return TriMesh(np.concatenate(vertices), np.concatenate(faces))
-
-
-def _mesh_kind(file: Path, set_name: str, fit_gripper: bool) -> ObjectKind:
-    mesh, pieces = _load_user_mesh(file)
+def _mesh_kind(file: Path, set_name: str, fit_gripper: bool, name: str | None = None) -> ObjectKind:
+    mesh, pieces = load_user_mesh(file)
     longest = float(mesh.extent.max())
     scale = FIT_LONGEST_M / longest if fit_gripper else 1.0
     if not fit_gripper and not (0.005 <= longest <= 0.3):
@@ -222,7 +146,7 @@ def _mesh_kind(file: Path, set_name: str, fit_gripper: bool) -> ObjectKind:
     visual = TriMesh(mesh.vertices * scale - centre, mesh.faces)
     pieces = [TriMesh(p.vertices * scale - centre, p.faces) for p in pieces]
     tag = f"{zlib.crc32(str(file).encode()):08x}-{scale:.6g}"
-    out = _cache_dir()
+    out = cache_dir()
     visual_path, collision_path = out / f"{tag}.obj", out / f"{tag}.collision.obj"
     write_obj(visual_path, {file.stem: visual})
     write_obj(collision_path, {f"{file.stem}_{i}": p for i, p in enumerate(pieces)})
@@ -230,7 +154,7 @@ def _mesh_kind(file: Path, set_name: str, fit_gripper: bool) -> ObjectKind:
     mass = volume * STEEL_DENSITY
     inertia = tuple(float(v) * STEEL_DENSITY for v in np.diag(props.inertia)) if props else None
     return ObjectKind(
-        name=file.stem,
+        name=file.stem if name is None else name,
         set_name=set_name,
         visual_path=visual_path,
         collision_path=collision_path,
@@ -241,40 +165,6 @@ def _mesh_kind(file: Path, set_name: str, fit_gripper: bool) -> ObjectKind:
         volume_m3=volume,
         collision_volume_m3=sum(hull_volume(p.vertices) for p in pieces),
         color=(0.62, 0.63, 0.65, 1.0),
-        friction=STEEL_FRICTION,
-    )
-
-
-def _urdf_kind(file: Path, set_name: str) -> ObjectKind:
-    """Measure a user URDF by loading it once into a scratch physics client."""
-    from fagl_bench.sim.bullet import connect, p
-
-    client = connect()
-    try:
-        try:
-            body = client.loadURDF(str(file))
-        except p.error:
-            raise ObjectSetError(f"{file} is not a loadable URDF") from None
-        lo, hi = client.getAABB(body)
-        pos, _ = client.getBasePositionAndOrientation(body)
-        mass = sum(client.getDynamicsInfo(body, link)[0] for link in range(-1, client.getNumJoints(body)))
-    finally:
-        client.disconnect()
-    lo_rel = tuple(float(a - b) for a, b in zip(lo, pos))
-    hi_rel = tuple(float(a - b) for a, b in zip(hi, pos))
-    volume = float(np.prod(np.subtract(hi, lo)))  # an AABB bound: URDFs do not expose their volume
-    return ObjectKind(
-        name=file.stem,
-        set_name=set_name,
-        visual_path=None,
-        collision_path=None,
-        urdf_path=file,
-        bounds_m=(lo_rel, hi_rel),
-        mass_kg=mass,
-        inertia_diag=None,
-        volume_m3=volume,
-        collision_volume_m3=volume,
-        color=None,
         friction=STEEL_FRICTION,
     )
 
