@@ -13,6 +13,18 @@ import typer
 
 from fagl_bench import __version__
 from fagl_bench.errors import FaglError
+from fagl_bench.options import (
+    DeltaOption,
+    FitOption,
+    NetOption,
+    ObjectsOption,
+    ProfileOption,
+    RayOption,
+    ResultsOption,
+    SeedsOption,
+    WaitOption,
+    WorkersOption,
+)
 from fagl_bench.render import console, err_console, one_line_warnings
 
 app = typer.Typer(
@@ -22,25 +34,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-
-ObjectsOption = Annotated[
-    str,
-    typer.Option("--objects", "--set", help="Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."),
-]
-FitOption = Annotated[bool, typer.Option("--fit-gripper", help="Scale user meshes so their longest side is 8 cm.")]
-ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
-NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
-ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]
-DeltaOption = Annotated[float, typer.Option(help="Scale of the destruction tolerance C during training.")]
-SeedsOption = Annotated[
-    int, typer.Option(help="Run K seeds from --seed on (training seeds and disjoint evaluation scene sets).")
-]
-WorkersOption = Annotated[int, typer.Option(help="Local processes playing scenes (one physics client each).")]
-RayOption = Annotated[
-    Optional[str],  # noqa: UP045 - typer reads the annotation
-    typer.Option(help="Play scenes as Ray tasks: a cluster address, 'auto', or 'local' (needs fagl-bench[ray])."),
-]
-
 
 def one_line_errors(command: Callable) -> Callable:
     """A library error ends the command with one `error:` line and exit code 1; a skipped user
@@ -138,6 +131,7 @@ def run(
     workers: WorkersOption = 1,
     ray: RayOption = None,
     seeds: SeedsOption = 1,
+    wait: WaitOption = False,
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
@@ -150,7 +144,7 @@ def run(
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
     for k in range(seed, seed + seeds):
-        _run(EvalConfig(method, scenario, objects, attempts, k, **options), results, force, workers, ray)
+        _run(EvalConfig(method, scenario, objects, attempts, k, **options), results, force, workers, ray, wait)
 
 
 @command
@@ -168,14 +162,14 @@ def demo(
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run(config, results: Path, force: bool = False, workers: int = 1, ray: str | None = None) -> None:
+def _run(config, results: Path, force: bool = False, workers: int = 1, ray: str | None = None, wait=False) -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
     from fagl_bench.bench.run import check_run, run_benchmark
     from fagl_bench.render import print_run, run_progress
 
     check_run(config, results, workers)  # bad input is refused before the bar is drawn
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(config, results, force, advance, trained, workers=workers, ray_address=ray)
+        result = run_benchmark(config, results, force, advance, trained, workers=workers, ray_address=ray, wait=wait)
     print_run(result, config)
 
 
@@ -194,28 +188,29 @@ def table(
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.bench import tables
     from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.render import outcome_table, summary_table
+    from fagl_bench.render import outcome_table, print_damaged, summary_table
 
     if fmt not in ("rich", "markdown", "csv"):
         raise FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv")
     if by not in (None, "outcome"):
         raise FaglError(f"unknown --by '{by}': choose outcome")
-    summary = tables.stored_table(results, objects, alpha, seeds)
+    damaged: list = []
+    summary = tables.stored_table(results, objects, alpha, seeds, damaged)
+    reference = paper_cells(summary.objects) if paper else None
     if by == "outcome":
-        shares = tables.outcomes(tables.stored_rows(results, seeds), summary.objects)
+        shares = tables.outcomes(tables.stored_rows(results, seeds, []), summary.objects)
         if fmt == "rich":
             outcome_table(shares)
         else:
             typer.echo(shares.to_csv() if fmt == "csv" else tables.outcomes_markdown(shares) + "\n", nl=False)
-        return
-    reference = paper_cells(summary.objects) if paper else None
-    if fmt == "markdown":
+    elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":
         typer.echo(tables.to_csv(summary), nl=False)
     else:
         which = {"seen": "Table I", "unseen": "Table II"}.get(summary.objects, summary.objects)
         summary_table(summary, which, reference, tables.paper_label)
+    print_damaged(damaged)
 
 
 @command
@@ -313,6 +308,7 @@ def train(
     workers: Annotated[
         int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
     ] = 1,
+    wait: WaitOption = False,
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
     from fagl_bench.bench.profiles import TrainConfig
@@ -325,7 +321,7 @@ def train(
     ResultStore.open(results)
     try:
         with train_progress(config) as advance:
-            print_training(run_training(config, results, on_grasp=advance, workers=workers), config)
+            print_training(run_training(config, results, on_grasp=advance, workers=workers, wait=wait), config)
     except KeyboardInterrupt:
         err_console.print("interrupted: run the same command again to resume from the latest checkpoint")
         raise typer.Exit(code=130) from None

@@ -25,10 +25,10 @@ from fagl_bench.types import Attempt
 @dataclass(frozen=True)
 class FaglConfig(DqnAgentConfig):
     delta: float = 1.0  # scale of the destruction tolerance C during training (Section V-E)
-    adg_steps: str = "equation"  # Eq. 8 as printed, or "figure" (Fig. S1's staircase)
-    deg_norm: str = "union"
-    r: float = 1.0
-    e: float = 0.5
+    adg_steps: str = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
+    deg_norm: str = FeedbackConfig.deg_norm
+    r: float = FeedbackConfig.r
+    e: float = FeedbackConfig.e
 
     @property
     def feedback(self) -> FeedbackConfig:

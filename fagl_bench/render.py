@@ -137,6 +137,13 @@ def outcome_table(shares) -> None:
     wide(140).print(out)
 
 
+def print_damaged(damaged: list) -> None:
+    """The runs left out of a table because a file of theirs cannot be read (on stderr, so a
+    Markdown or CSV table stays clean)."""
+    for exc in damaged:
+        err_console.print(f"[yellow]not in the table:[/] {exc}", highlight=False, soft_wrap=True)
+
+
 def print_scene(report, seed: int, preview: bool) -> None:
     """What `fagl-bench scenes` built and wrote."""
     console.print(scene_table(report, seed))
@@ -176,6 +183,8 @@ def print_training(result, config) -> None:
         f"checkpoint {result.checkpoint}",
         highlight=False,
     )
+    if any(result.checkpoint.parent.glob("events.out.tfevents.*")):
+        console.print(f"TensorBoard: tensorboard --logdir {result.checkpoint.parent.parent}", highlight=False)
 
 
 def print_study_plan(jobs, results, workers: int, what: str) -> None:

@@ -3,9 +3,9 @@
 For a (method, scenario, object set, seed) the fixed evaluation scenes are cleared one after
 another through the protocol's episode loop (`bench/episode.py`: grasp until the workspace is
 empty or 10 grasps in a row fail), until M attempts are counted. Every grasp goes through the
-restorative manipulation, and each row is labelled with the base tolerance C (`LABELS`), so it
-has its DEG, ADG, discrete ADG and feedback. The harness may read the simulator to know when a
-scene is cleared; the method only ever sees observations.
+restorative manipulation, and each row is labelled with the base tolerance C
+(`EvalConfig.labels`), so it has its DEG, ADG, discrete ADG and feedback. The harness may read
+the simulator to know when a scene is cleared; the method only ever sees observations.
 """
 
 from __future__ import annotations

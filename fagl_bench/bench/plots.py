@@ -8,6 +8,7 @@ from pathlib import Path
 from fagl_bench.bench import figures
 from fagl_bench.bench.episode import Episode
 from fagl_bench.bench.evaluate import EvalConfig, SceneRunner
+from fagl_bench.bench.store import writable_folder
 from fagl_bench.bench.study import training_logs
 from fagl_bench.bench.tables import object_set_name, stored_rows, summarize
 from fagl_bench.errors import FaglError
@@ -29,6 +30,7 @@ def make_plots(
     if kind not in (*KINDS, "all"):
         raise FaglError(f"unknown --kind '{kind}': choose {', '.join(KINDS)} or all")
     chosen = KINDS if kind == "all" else (kind,)
+    writable_folder(out)
     rows = stored_rows(results) if {"bars", "deg"} & set(chosen) else None
     name = object_set_name(objects)
     written = []

@@ -2,8 +2,8 @@
 
 Each worker holds one world (one physics client) and one copy of the method, built once, and
 plays whole scenes (`SceneRunner.play`). Scenes are handed out in seed order and their rows are
-taken back in that order (`workers.in_order`), then cut at the planned attempt count, so the rows are those of the
-serial run: a scene's rows depend only on (configuration, scene seed). A few scenes past the
+taken back in that order (`workers.in_order`), then cut at the planned attempt count, so the
+rows are those of the serial run: a scene's rows depend only on (configuration, scene seed). A few scenes past the
 last one needed may be played and thrown away (two per worker are kept in flight).
 """
 

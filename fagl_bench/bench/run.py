@@ -53,19 +53,26 @@ def run_benchmark(
     on_train_grasp: Callable[[dict], None] | None = None,
     workers: int = 1,
     ray_address: str | None = None,
+    wait: bool = False,
 ) -> RunResult:
     """Evaluate (training a learned method first if it has no checkpoint) and store the rows.
 
     A complete run with the same configuration is not run again (unless `force`); an interrupted
     one resumes after the last scene it finished, so it ends with exactly the planned attempts,
-    none repeated and none lost. A stored run of the same id with other settings is refused.
+    none repeated and none lost. A stored run of the same id with other settings is refused, and
+    so is a run another process is writing (unless `wait`: then this one waits for it).
     """
     check_run(config, results, workers)
     store = ResultStore.open(results)
-    run_id = config.run_id
-    previous = store.manifest(run_id)
+    with store.lock(config.run_id, wait):
+        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address)
+
+
+def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address) -> RunResult:
+    results, run_id = store.root, config.run_id
+    previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
-    if previous and not force:
+    if previous:
         if previous.get("version") != __version__:
             raise FaglError(
                 f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import cv2
 
+from fagl_bench.bench.store import writable_folder
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.sim.camera import Camera, Heightmaps, depth_colormap, observe
 from fagl_bench.sim.objects import load_object_set
@@ -29,6 +30,7 @@ class SceneSnapshot:
 def snapshot_scene(scenario: str, objects: str, seed: int, out: Path, fit_gripper: bool = False) -> SceneSnapshot:
     spec = load_scenario(scenario)
     object_set = load_object_set(objects, fit_gripper=fit_gripper)
+    writable_folder(out)  # refused before the scene is built
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
         fixed = fixed_scene_path(spec.name, object_set.name, seed).exists()
@@ -39,7 +41,6 @@ def snapshot_scene(scenario: str, objects: str, seed: int, out: Path, fit_grippe
         maps = observe(world, camera)
         observe_s = time.perf_counter() - start
         visible = tuple(int((maps.body == b).sum()) for b in world.parts)
-    out.mkdir(parents=True, exist_ok=True)
     files = (out / "color.png", out / "depth.png", out / "scene.json")
     cv2.imwrite(str(files[0]), cv2.cvtColor(maps.color, cv2.COLOR_RGB2BGR))
     cv2.imwrite(str(files[1]), depth_colormap(maps.depth))

@@ -3,10 +3,15 @@
     <results>/.fagl-bench.json          marks the folder as ours (suite name and store format)
     <results>/runs/<run id>/attempts.parquet
     <results>/runs/<run id>/manifest.json
+    <results>/runs/<run id>/.lock       held by the one process writing the run (.lock.pid: its PID)
 
 Rows are rewritten atomically (a temporary file, then a rename) after every attempt, so a run
 killed at any point leaves a readable file. A folder that holds other files and no marker was not
-written by this suite and is refused rather than mixed in.
+written by this suite and is refused rather than mixed in. One process writes a run: a second one
+is refused with the holder's PID (or waits for it); the operating system frees the lock of a
+process that died, so a stale lock is simply taken over. A file that cannot be read (truncated,
+damaged on disk) is named in one line that says what to do; `table` shows every readable run and
+lists the damaged ones.
 """
 
 from __future__ import annotations
@@ -14,10 +19,13 @@ from __future__ import annotations
 import io
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
+from filelock import FileLock, Timeout
 
 from fagl_bench.errors import FaglError
 
@@ -28,6 +36,63 @@ IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
 
 class ResultsError(FaglError):
     """A results folder that is not ours, or was written by an incompatible version."""
+
+
+class DamagedFile(ResultsError):
+    """A stored file that cannot be read."""
+
+    def __init__(self, path: Path, reason: str, remedy: str = "run again with --force to replace the run"):
+        super().__init__(f"{path} is damaged ({reason}); {remedy}")
+        self.path, self.reason = path, reason
+
+
+class RunLocked(ResultsError):
+    """Another process is writing the same run (or training the same checkpoint)."""
+
+
+def read_parquet(path: Path, remedy: str = "run again with --force to replace the run") -> pd.DataFrame:
+    """A whole Parquet file in one read (a reader that opened the path twice could see the old file
+    and the new one of a concurrent atomic rewrite); a damaged file is one `DamagedFile` line."""
+    try:
+        return pd.read_parquet(io.BytesIO(path.read_bytes()))
+    except OSError as exc:
+        raise DamagedFile(path, exc.strerror or type(exc).__name__, remedy) from None
+    except Exception as exc:  # noqa: BLE001 - pyarrow raises several kinds for a file that is not Parquet
+        raise DamagedFile(path, f"not a readable Parquet file: {str(exc).splitlines()[0][:80]}", remedy) from None
+
+
+def writable_folder(path: Path, what: str = "--out") -> Path:
+    """Create `path` (and its parents), or refuse it in one line, before any work is done."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise FaglError(f"{what} {path} is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FaglError(f"{what} {path} cannot be created ({exc.strerror or type(exc).__name__})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise FaglError(f"{what} {path} is not writable")
+    return path
+
+
+@contextmanager
+def folder_lock(folder: Path, what: str, wait: bool = False) -> Iterator[None]:
+    """Hold the lock of a folder that one process writes (a run, a training's checkpoints)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    lock, pid_file = FileLock(folder / ".lock", timeout=-1 if wait else 0), folder / ".lock.pid"
+    try:
+        lock.acquire()
+    except Timeout:
+        holder = pid_file.read_text().strip() if pid_file.exists() else "?"
+        raise RunLocked(
+            f"{what} is being written by process {holder}; wait for it to finish, or pass --wait"
+        ) from None
+    try:
+        pid_file.write_text(f"{os.getpid()}\n")
+        yield
+    finally:
+        pid_file.unlink(missing_ok=True)
+        lock.release()
 
 
 @dataclass(frozen=True)
@@ -60,16 +125,28 @@ class ResultStore:
             )
         if not create:
             raise ResultsError(f"{root} holds no fagl-bench results yet")
-        root.mkdir(parents=True, exist_ok=True)
+        writable_folder(root, "--results")
         _atomic_write_text(marker, json.dumps({"suite": "fagl-bench", "format": STORE_FORMAT}) + "\n")
         return ResultStore(root)
 
     def run_dir(self, run_id: str) -> Path:
         return self.root / "runs" / run_id
 
+    def lock(self, run_id: str, wait: bool = False):
+        """The run's writer lock (a context manager); refused at once while another process holds it."""
+        return folder_lock(self.run_dir(run_id), f"run {run_id}", wait)
+
     def manifest(self, run_id: str) -> dict | None:
         path = self.run_dir(run_id) / "manifest.json"
-        return json.loads(path.read_text()) if path.exists() else None
+        if not path.exists():
+            return None
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise DamagedFile(path, f"not readable JSON: {type(exc).__name__}") from None
+        if not isinstance(data, dict):
+            raise DamagedFile(path, "not a manifest")
+        return data
 
     def write_manifest(self, run_id: str, manifest: dict) -> None:
         folder = self.run_dir(run_id)
@@ -85,9 +162,7 @@ class ResultStore:
         os.replace(tmp, path)
 
     def read_rows(self, run_id: str) -> pd.DataFrame:
-        # one read of the whole file: a reader that opened the path twice could see the old file
-        # and the new one of a concurrent atomic rewrite
-        return pd.read_parquet(io.BytesIO((self.run_dir(run_id) / "attempts.parquet").read_bytes()))
+        return read_parquet(self.run_dir(run_id) / "attempts.parquet")
 
     def runs(self) -> list[str]:
         folder = self.root / "runs"
@@ -95,8 +170,17 @@ class ResultStore:
             return []
         return sorted(p.name for p in folder.iterdir() if (p / "attempts.parquet").exists())
 
-    def all_rows(self) -> pd.DataFrame:
-        frames = [self.read_rows(run) for run in self.runs()]
+    def all_rows(self, damaged: list[DamagedFile] | None = None) -> pd.DataFrame:
+        """The rows of every stored run. A damaged file raises, unless a `damaged` list is given:
+        then the readable runs are returned and the damaged ones appended to it."""
+        frames = []
+        for run in self.runs():
+            try:
+                frames.append(self.read_rows(run))
+            except DamagedFile as exc:
+                if damaged is None:
+                    raise
+                damaged.append(exc)
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

@@ -27,7 +27,7 @@ import pandas as pd
 
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.profiles import TrainConfig, check_net, check_profile
-from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.errors import FaglError
@@ -111,7 +111,7 @@ def job_progress(job: Job, results: Path) -> float:
         return 1.0
     if job.kind == "train":
         log = checkpoint_dir(results, job.config) / "log.parquet"
-        return min(len(pd.read_parquet(log)) / job.config.budget, 1.0) if log.exists() else 0.0
+        return min(len(read_parquet(log)) / job.config.budget, 1.0) if log.exists() else 0.0
     manifest = ResultStore.open(results).manifest(job.config.run_id) or {}
     return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
 
@@ -250,4 +250,4 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
 def training_logs(results: Path, runs: str = "*") -> dict[str, pd.DataFrame]:
     """The training logs of the stored training runs whose id matches the glob `runs`, by run id."""
     paths = sorted((Path(results) / "checkpoints").glob(f"{runs}/log.parquet"))
-    return {path.parent.name: pd.read_parquet(path) for path in paths}
+    return {path.parent.name: read_parquet(path, f"delete {path.parent} to train it again") for path in paths}

@@ -175,21 +175,30 @@ def object_set_name(objects: str) -> str:
     return Path(objects).name if "/" in objects else objects
 
 
-def stored_rows(results: Path, seeds: int | None = None) -> pd.DataFrame:
-    """Every stored row (of seeds 0..seeds-1 only, if given)."""
+def stored_rows(results: Path, seeds: int | None = None, damaged: list | None = None) -> pd.DataFrame:
+    """Every stored row (of seeds 0..seeds-1 only, if given); with a `damaged` list, the runs whose
+    files cannot be read are left out and appended to it instead of raising."""
     if seeds is not None and seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    rows = ResultStore.open(results, create=False).all_rows()
+    rows = ResultStore.open(results, create=False).all_rows(damaged)
     return rows[rows["seed"] < seeds] if seeds is not None and len(rows) else rows
 
 
-def stored_table(results: Path, objects: str = "seen", alpha: float = 0.5, seeds: int | None = None) -> SummaryTable:
-    """The table of every stored run of an object set; an error when there is none."""
+def stored_table(
+    results: Path, objects: str = "seen", alpha: float = 0.5, seeds: int | None = None, damaged: list | None = None
+) -> SummaryTable:
+    """The table of every readable stored run of an object set; an error naming what the folder
+    holds when there is none."""
     if not 0.0 <= alpha <= 1.0:
         raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
-    summary = summarize(stored_rows(results, seeds), object_set_name(objects), alpha)
+    damaged = [] if damaged is None else damaged
+    rows = stored_rows(results, seeds, damaged)
+    summary = summarize(rows, object_set_name(objects), alpha)
     if not summary.cells:
-        raise FaglError(f"no stored runs for object set '{objects}' in {results}")
+        sets = sorted(rows["objects"].map(object_set_name).unique()) if len(rows) else []
+        holds = f"it holds runs of {', '.join(repr(s) for s in sets)}" if sets else "it holds no readable run"
+        broken = f"; {len(damaged)} damaged: {damaged[0]}" if damaged else ""
+        raise FaglError(f"no stored runs for object set '{objects}' in {results}: {holds}{broken}")
     return summary
 
 

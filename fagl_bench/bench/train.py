@@ -21,8 +21,9 @@ import pandas as pd
 
 from fagl_bench.bench.collect import Collectors
 from fagl_bench.bench.episode import PROTOCOL, Episode
+from fagl_bench.bench.events import EventLog
 from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
-from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
@@ -58,28 +59,35 @@ def train(
     on_grasp: Callable[[dict], None] | None = None,
     stop_after: int | None = None,
     workers: int = 1,
+    wait: bool = False,
 ) -> TrainResult:
     """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests).
 
     `workers` > 1 plays the training scenes in that many processes, for methods whose training
     data does not depend on their policy (`offline_data`, see bench/collect.py); the others learn
-    from their own grasps as they go, which no second process can play ahead of them.
+    from their own grasps as they go, which no second process can play ahead of them. One process
+    trains a run: a second is refused with the holder's PID, or waits for it (`wait`).
     """
     config.validate()
     check_workers(workers)
-    offline = method_spec(config.method).offline_data
-    if workers > 1 and not offline:
+    if workers > 1 and not method_spec(config.method).offline_data:
         raise FaglError(
             f"'{config.method}' learns from its own grasps, so no other worker can play its training "
             "scenes ahead of it; train it with --workers 1 (reproduce --workers N trains N at once)"
         )
     ResultStore.open(results)  # checkpoints live in a results folder of ours
     folder = checkpoint_dir(results, config)
-    latest, final = folder / "latest.pt", folder / "final.pt"
-    log_path = folder / "log.parquet"
+    with folder_lock(folder, f"training {config.run_id}", wait):
+        return _train_locked(config, folder, on_grasp, stop_after, workers)
+
+
+def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers) -> TrainResult:
+    latest, final, log_path = folder / "latest.pt", folder / "final.pt", folder / "log.parquet"
+    remedy = f"delete {folder} to train this run again"
+    offline = method_spec(config.method).offline_data
     start = time.perf_counter()
     if final.exists():  # already trained to this budget
-        log = pd.read_parquet(log_path) if log_path.exists() else pd.DataFrame()
+        log = read_parquet(log_path, remedy) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
     method = config.build()
     position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
@@ -94,8 +102,9 @@ def train(
             )
         position.update({k: int(meta.get(k, 0)) for k in position})
         if log_path.exists():
-            log_rows = pd.read_parquet(log_path).to_dict("records")[: position["grasps_done"]]
+            log_rows = read_parquet(log_path, remedy).to_dict("records")[: position["grasps_done"]]
     resumed_from = position["grasps_done"]
+    events = EventLog(folder, resumed_from)
 
     def learned(row: dict, stats: dict, at: dict) -> bool:
         """Log one learned-from grasp and checkpoint when due; True when this session should stop."""
@@ -107,15 +116,20 @@ def train(
             "lr": stats.get("lr", float("nan")),
         }
         log_rows.append(row)
+        events.add(row)
         if on_grasp:
             on_grasp(row)
         done = at["grasps_done"]
         if done % config.checkpoint_every == 0 or done == config.budget:
             _save(method, latest, config, at, log_rows, log_path)
+            events.flush()
         return stop_after is not None and done - resumed_from >= stop_after
 
     learn = _learn_offline if offline else _learn_on_policy
-    position = learn(method, config, position, learned, workers)
+    try:
+        position = learn(method, config, position, learned, workers)
+    finally:
+        events.close()
     done = position["grasps_done"]
     if done >= config.budget:
         _save(method, final, config, position, log_rows, log_path)

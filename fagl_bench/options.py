@@ -1,0 +1,29 @@
+"""The options several commands share, each with its one help text (fastapi-cli's `Annotated` style)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+ObjectsOption = Annotated[
+    str,
+    typer.Option("--objects", "--set", help="Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."),
+]
+FitOption = Annotated[bool, typer.Option("--fit-gripper", help="Scale user meshes so their longest side is 8 cm.")]
+ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
+NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
+ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]
+DeltaOption = Annotated[float, typer.Option(help="Scale of the destruction tolerance C during training.")]
+SeedsOption = Annotated[
+    int, typer.Option(help="Run K seeds from --seed on (training seeds and disjoint evaluation scene sets).")
+]
+WorkersOption = Annotated[int, typer.Option(help="Local processes playing scenes (one physics client each).")]
+RayOption = Annotated[
+    Optional[str],  # noqa: UP045 - typer reads the annotation
+    typer.Option(help="Play scenes as Ray tasks: a cluster address, 'auto', or 'local' (needs fagl-bench[ray])."),
+]
+WaitOption = Annotated[
+    bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
+]
