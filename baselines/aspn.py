@@ -25,12 +25,11 @@ from dataclasses import dataclass, field
 
 import torch
 from torch import nn
-from torch.nn import functional
 
 from fagl_bench.learning.backbones import resnet
 from fagl_bench.learning.dqn import DQNConfig
 from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
-from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, _pair
+from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, _pair, upsample
 from fagl_bench.types import Attempt
 
 
@@ -54,9 +53,12 @@ class AffordanceSpaceNet(nn.Module):
         self.register_buffer("color_mean", torch.tensor(COLOR_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("color_std", torch.tensor(COLOR_STD).view(1, 3, 1, 1), persistent=False)
 
+    def coarse(self, color: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        """Logits before the 8x upsample: (B, 18, H / 8, W / 8)."""
+        return self.head(self.encoder((color - self.color_mean) / self.color_std))
+
     def forward(self, color: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
-        logits = self.head(self.encoder((color - self.color_mean) / self.color_std))
-        return functional.interpolate(logits, size=color.shape[-2:], mode="bilinear", align_corners=False)
+        return upsample(self.coarse(color, depth), color.shape[-1])
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,10 @@
 """Where the time of an evaluation attempt and of a training grasp goes.
 
-    python benchmarks/profile_attempt.py [--attempts 30] [--grasps 60] [--method random]
+    python benchmarks/profile_attempt.py [--attempts 30] [--grasps 60] [--methods random,oracle]
 
-Evaluation: `--attempts` attempts of `--method` per scenario on the fixed seen scenes. Training:
+Evaluation: `--attempts` attempts of each method per scenario on the fixed seen scenes (random's
+grasps depend on every pixel of the heightmap, so a change of the camera changes its trajectory;
+the oracle's barely move). Training:
 `--grasps` FAGL lite grasps on mixed blocks scenes (the first 16 fill the replay before updates
 start, as in every training). Each cost is timed by wrapping the function that spends it, so the
 script runs unchanged against an older checkout (put it first on PYTHONPATH) and prints one
@@ -12,6 +14,7 @@ table per phase: milliseconds per attempt and the share of the attempt.
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 import time
 from collections import defaultdict
@@ -19,6 +22,7 @@ from contextlib import contextmanager
 
 SPENT: dict[str, float] = defaultdict(float)
 _STACK: list[str] = []
+RATES: dict[str, float] = {}  # per second, by table
 
 
 def timed(owner, attr: str, key: str) -> None:
@@ -68,6 +72,7 @@ def measured(label: str, count_of):
     n = count_of(box)
     other = wall - sum(SPENT.values())
     print(f"\n{label}: {n} in {wall:.1f} s, {n / wall:.2f} per s")
+    RATES[label] = n / wall
     for key, value in sorted({**SPENT, "the rest (scene building, bookkeeping)": other}.items(), key=lambda kv: -kv[1]):
         print(f"  {key:38s} {value / n * 1000:8.1f} ms {value / wall:6.1%}")
 
@@ -76,7 +81,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--attempts", type=int, default=30)
     parser.add_argument("--grasps", type=int, default=60)
-    parser.add_argument("--method", default="random")
+    parser.add_argument("--methods", default="random,oracle", help="Comma-separated methods to evaluate.")
+    parser.add_argument("--json", help="Also write the rates per second to this file.")
     args = parser.parse_args()
     instrument()
     from fagl_bench.bench.evaluate import EvalConfig, evaluate
@@ -87,16 +93,20 @@ def main() -> None:
     except ImportError:  # before the profiles module
         from fagl_bench.bench.train import TrainConfig
 
-    for scenario in ("single", "scattered", "cluttered"):
-        with measured(f"evaluation, {args.method}, {scenario}, attempts", lambda box: len(box["rows"])) as box:
-            box["rows"] = evaluate(EvalConfig(args.method, scenario, "seen", attempts=args.attempts))
-        rows = box["rows"]
-        print(f"  (decision in the rows: {sum(r['decide_s'] for r in rows) / len(rows) * 1000:.1f} ms)")
+    for method in args.methods.split(","):
+        for scenario in ("single", "scattered", "cluttered"):
+            with measured(f"evaluation, {method}, {scenario}, attempts", lambda box: len(box["rows"])) as box:
+                box["rows"] = evaluate(EvalConfig(method, scenario, "seen", attempts=args.attempts))
+            rows = box["rows"]
+            print(f"  (decision in the rows: {sum(r['decide_s'] for r in rows) / len(rows) * 1000:.1f} ms)")
     if args.grasps:
         config = TrainConfig("fagl", "quick", stage="blocks", grasps=args.grasps, checkpoint_every=10**6)
         label = "training, fagl lite, blocks, grasps"
         with tempfile.TemporaryDirectory() as results, measured(label, lambda b: b["n"]) as box:
             box["n"] = train(config, results).grasps
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump(RATES, out, indent=1)
 
 
 if __name__ == "__main__":

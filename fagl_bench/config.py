@@ -67,10 +67,24 @@ class CameraConfig:
     ambient: float = 0.65
     diffuse: float = 0.35
     specular: float = 0.0
+    # What is rendered (docs/design.md 3.3): the window of the full image (u0, v0, u1, v1) that
+    # sees the workspace and parts up to 10 cm tall on it, its columns and rows scaled so that
+    # every 2 mm heightmap cell still gets at least one pixel (the far edge is the sparsest):
+    # 376 x 416 pixels, 51 % of the full frame, through an off-axis projection.
+    render_window: tuple[int, int, int, int] = (40, 18, 600, 455)
+    render_scale: tuple[float, float] = (0.67, 0.95)
 
     @property
     def fov_y_deg(self) -> float:
         return math.degrees(2.0 * math.atan(self.height / (2.0 * self.fy)))
+
+    @property
+    def rendered(self) -> tuple[int, int, float, float, float, float]:
+        """(width, height, fx, fy, cx, cy) of the rendered window, in its own pixels."""
+        (u0, v0, u1, v1), (sx, sy) = self.render_window, self.render_scale
+        left, top = math.floor(u0 * sx), math.floor(v0 * sy)
+        width, height = math.ceil(u1 * sx) - left, math.ceil(v1 * sy) - top
+        return width, height, self.fx * sx, self.fy * sy, self.cx * sx - left, self.cy * sy - top
 
     def rotation_world_camera(self) -> np.ndarray:
         """Columns are the camera's x (right), y (down) and z (forward) axes in the world."""

@@ -105,3 +105,38 @@ def test_otsu_separates_random_block_colors(world, camera):
     _, binary = cv2.threshold(gray, 0, 1, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     truth = np.isin(maps.body, list(world.parts))
     assert (binary.astype(bool) == truth).mean() >= 0.98
+
+
+def _floor_pixels_per_cell(camera, z: float = 0.0) -> np.ndarray:
+    """How many rendered pixels' rays meet the plane at height z inside each heightmap cell."""
+    eye = np.asarray(DEFAULT_WORLD.camera.eye, dtype=np.float64)
+    rays = camera._rays_world.astype(np.float64)
+    points = eye + rays * ((z - eye[2]) / rays[:, 2])[:, None]
+    rows, cols = WS.pixel_of(points[:, 0], points[:, 1])
+    inside = (rows >= 0) & (rows < WS.pixels) & (cols >= 0) & (cols < WS.pixels)
+    return np.bincount(rows[inside] * WS.pixels + cols[inside], minlength=WS.pixels**2)
+
+
+def test_the_rendered_window_gives_every_cell_a_pixel(camera):
+    width, height = camera.width, camera.height
+    assert width * height < 0.55 * DEFAULT_WORLD.camera.width * DEFAULT_WORLD.camera.height
+    assert _floor_pixels_per_cell(camera).min() >= 1  # the tray floor, the sparsest surface
+    x_min, x_max, y_min, y_max = WS.bounds  # and the window holds the workspace with 10 cm tall parts
+    corners = np.array([[x, y, z] for x in (x_min, x_max) for y in (y_min, y_max) for z in (0.0, 0.1)])
+    u, v = camera.pixel_of(corners)
+    (u0, v0, u1, v1) = DEFAULT_WORLD.camera.render_window
+    assert (u > u0).all() and (u < u1).all() and (v > v0).all() and (v < v1).all()
+
+
+def test_the_rendered_window_sees_what_the_full_frame_sees(world, camera):
+    from dataclasses import replace
+
+    from fagl_bench.sim.camera import Camera
+
+    full = Camera(replace(DEFAULT_WORLD.camera, render_window=(0, 0, 640, 480), render_scale=(1.0, 1.0)))
+    seed = eval_seeds(load_scenario("cluttered"))[0]
+    scene = Scene.from_json(fixed_scene_path("cluttered", "seen", seed).read_text())
+    build_scene(world, scene, load_object_set("seen"))
+    a, b = observe(world, full), observe(world, camera)
+    assert (np.abs(a.depth - b.depth) < 0.001).mean() > 0.99
+    assert (a.body == b.body).mean() > 0.99

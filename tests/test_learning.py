@@ -138,3 +138,17 @@ def test_bce_update_moves_the_executed_grasp_probability_towards_its_label():
     assert p[2, 1, 6] > 0.9 and p[11, 1, 6] > 0.9  # success and its symmetric angle
     assert p[5, 4, 4] < 0.1 and p[14, 4, 4] < 0.1  # failure
     assert p[0, 0, 0] == pytest.approx(0.5)  # untouched grasps stay at the prior
+
+
+def test_q_at_the_executed_pixels_is_the_upsampled_map_there():
+    from fagl_bench.learning.ranet import at_pixels, upsample
+
+    coarse = torch.randn(5, 18, 28, 28)
+    rows, cols = torch.tensor([0, 223, 17, 100, 223]), torch.tensor([0, 223, 200, 3, 0])
+    full = upsample(coarse, 224)
+    expected = full[torch.arange(5), :, rows, cols]  # (5, 18)
+    assert torch.allclose(at_pixels(coarse, rows, cols, 224), expected, atol=1e-5)
+    net = RANet(NETS["lite"]).eval()
+    color, depth = torch.rand(1, 3, 224, 224), torch.rand(1, 1, 224, 224) * 0.05
+    with torch.no_grad():
+        assert torch.allclose(net(color, depth), upsample(net.coarse(color, depth), 224))

@@ -60,9 +60,17 @@ class Episode:
     def __init__(self, executor: RestorativeExecutor, cap: int | None = None, protocol: Protocol = PROTOCOL):
         self.executor, self.cap, self.protocol = executor, cap, protocol
         executor.attach()
-        self.maps: Heightmaps = executor.observe()
+        self._maps: Heightmaps = executor.observe()
+        self._last: Outcome | None = None  # the last grasp's outcome, whose next view is not taken yet
         self.attempts = 0
         self.failures = 0  # failed grasps in a row
+
+    @property
+    def maps(self) -> Heightmaps:
+        """The scene as the next grasp sees it (rendered only when asked for: see `Outcome.next`)."""
+        if self._last is not None:
+            self._maps, self._last = self._last.next, None
+        return self._maps
 
     @property
     def observation(self) -> Observation:
@@ -87,7 +95,7 @@ class Episode:
         outcome = self.executor.execute(grasp, self.maps)
         self.attempts += 1
         self.failures = 0 if outcome.attempt.g else self.failures + 1
-        self.maps = outcome.next
+        self._last = outcome
         return outcome
 
     def play(self, choose: Callable[[Observation], Grasp]) -> Iterator[Step]:

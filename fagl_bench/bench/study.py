@@ -37,11 +37,13 @@ from fagl_bench.sim.scenes import SCENARIOS
 ABLATION_DELTAS = (0.5, 2.0)
 OBJECT_SETS = ("seen", "unseen")
 # seconds per training grasp and per evaluation attempt on 2 cores (lite nets), measured with
-# this suite; the estimate switches to the study's own rates as its jobs finish. Trainings alone
-# on both cores, and two side by side on one core each (per grasp, each).
-TRAIN_S_PER_GRASP = {"fagl": 0.65, "vgl": 1.1, "ain": 1.1, "aspn": 0.55, "fcgqcnn": 0.45}
-TRAIN_S_PER_GRASP_ONE_CORE = {"fagl": 1.1, "vgl": 1.05, "ain": 1.1, "aspn": 0.9, "fcgqcnn": 0.5}
-ATTEMPT_S = {"single": 0.15, "scattered": 0.25, "cluttered": 0.45}
+# this suite (0.2.0's study, scaled by benchmarks/speed_ratio.py's ratios for 0.3.0: a FAGL-style
+# learner step 1.27x, attempts 1.8x / 1.35x / 1.17x); the estimate switches to the study's own
+# rates as its jobs finish. Trainings alone on both cores, and two side by side on one core each
+# (per grasp, each).
+TRAIN_S_PER_GRASP = {"fagl": 0.51, "vgl": 1.1, "ain": 1.1, "aspn": 0.43, "fcgqcnn": 0.45}
+TRAIN_S_PER_GRASP_ONE_CORE = {"fagl": 0.87, "vgl": 1.05, "ain": 1.1, "aspn": 0.71, "fcgqcnn": 0.5}
+ATTEMPT_S = {"single": 0.085, "scattered": 0.185, "cluttered": 0.385}
 DECIDE_S = {"fcgqcnn": 1.3, "ain": 0.2, "vgl": 0.16, "oracle": 0.09}
 
 

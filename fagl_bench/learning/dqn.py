@@ -4,7 +4,9 @@ The online net picks the next action and the target net evaluates it (van Hassel
 the target net is a copy refreshed every `tau` updates. With H = 1 (one-step episodes, the
 paper's setting) the target is the feedback itself unless `bootstrap` is switched on. The loss is
 the importance-weighted squared error on the executed pixel and angle channel, and on the
-opposite angle (phi + 180 deg), which is the same grasp for symmetric jaws.
+opposite angle (phi + 180 deg), which is the same grasp for symmetric jaws. The net's `coarse`
+map is read at the executed pixels with the bilinear weights of its upsample (`at_pixels`), so a
+step never builds the full-resolution map it would not read.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
+from fagl_bench.learning.ranet import at_pixels
 from fagl_bench.learning.replay import PrioritizedReplay
 from fagl_bench.learning.rotations import rotate, rotate_pixel
 
@@ -126,14 +129,16 @@ class DoubleDQN:
         else:
             y = reward
         self.online.train()
+        rows, cols, angles = action[:, 0], action[:, 1], action[:, 2]
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
-            q = self.online(
+            # Q at the executed pixels only (every angle channel): the loss reads nothing else
+            coarse = getattr(self.online, "coarse", self.online)(  # a net without one maps at full resolution
                 color.contiguous(memory_format=torch.channels_last), depth.contiguous(memory_format=torch.channels_last)
             ).float()
+        q = at_pixels(coarse, rows, cols, color.shape[-1])  # (B, n_angles)
         b = torch.arange(len(idx))
-        rows, cols, angles = action[:, 0], action[:, 1], action[:, 2]
-        q_exec = q[b, angles, rows, cols]
-        q_opp = q[b, opposite(angles, q.shape[1]), rows, cols]
+        q_exec = q[b, angles]
+        q_opp = q[b, opposite(angles, q.shape[1])]
         w = torch.as_tensor(weights)
         if cfg.loss == "bce":  # the net outputs logits of grasp success
             bce = functional.binary_cross_entropy_with_logits

@@ -65,14 +65,33 @@ class RANet(nn.Module):
         self.register_buffer("color_mean", torch.tensor(COLOR_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("color_std", torch.tensor(COLOR_STD).view(1, 3, 1, 1), persistent=False)
 
-    def forward(self, color: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
-        """color (B, 3, H, W) in [0, 1], depth (B, 1, H, W) in metres -> Q (B, 18, H, W)."""
-        size = color.shape[-2:]
+    def coarse(self, color: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        """Q before the 8x upsample: (B, 18, H / 8, W / 8)."""
         v_sc = self.color_encoder((color - self.color_mean) / self.color_std)
         v_sd = self.depth_encoder(depth / DEPTH_SCALE_M)
         v_m = self.fusion(torch.cat([v_sc, v_sd], dim=1))
-        q = self.head(self.decoder(v_m))
-        return functional.interpolate(q, size=size, mode="bilinear", align_corners=False)
+        return self.head(self.decoder(v_m))
+
+    def forward(self, color: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        """color (B, 3, H, W) in [0, 1], depth (B, 1, H, W) in metres -> Q (B, 18, H, W)."""
+        return upsample(self.coarse(color, depth), color.shape[-1])
+
+
+def upsample(coarse: torch.Tensor, size: int) -> torch.Tensor:
+    """The 8x bilinear upsample of the affordance to the heightmap grid."""
+    return functional.interpolate(coarse, size=(size, size), mode="bilinear", align_corners=False)
+
+
+def at_pixels(coarse: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor, size: int) -> torch.Tensor:
+    """(B, A) values that `upsample(coarse, size)` has at each sample's (row, col), without
+    computing the other size^2 - 1 cells: the same bilinear weights (pixel centres, edge
+    coordinates clamped as the upsample clamps them). A training step needs Q at the executed
+    pixel only, and the full-resolution map was half of its cost."""
+    x = (cols.to(coarse.dtype) + 0.5) / size * 2 - 1
+    y = (rows.to(coarse.dtype) + 0.5) / size * 2 - 1
+    grid = torch.stack([x, y], -1).view(-1, 1, 1, 2)
+    sampled = functional.grid_sample(coarse, grid, mode="bilinear", padding_mode="border", align_corners=False)
+    return sampled.flatten(1)
 
 
 def to_tensors(color, depth, device: str = "cpu") -> tuple[torch.Tensor, torch.Tensor]:

@@ -1,6 +1,8 @@
 """The fixed RGB-D camera and the vertical projection of its point cloud into heightmaps.
 
-`Camera.capture` renders colour, depth and segmentation with PyBullet's CPU renderer;
+`Camera.capture` renders colour, depth and segmentation with PyBullet's CPU renderer, only the
+window of the frame that sees the workspace and at the coarsest resolution that still gives
+every heightmap cell a pixel (`CameraConfig.render_window`, an off-axis projection);
 `project_heightmaps` back-projects the depth image to world points and keeps, for every 2 mm
 cell of the workspace, the highest point (its height above the tray floor, its colour and the
 body it belongs to). Cells the camera cannot see (occlusion shadows) stay empty: height 0,
@@ -44,17 +46,22 @@ class Camera:
         cfg = config
         self._rotation = cfg.rotation_world_camera()
         self._view = p.computeViewMatrix(cfg.eye, cfg.target, [0, 0, 1])
-        self._projection = p.computeProjectionMatrixFOV(cfg.fov_y_deg, cfg.width / cfg.height, cfg.near_m, cfg.far_m)
-        u, v = np.meshgrid(np.arange(cfg.width) + 0.5, np.arange(cfg.height) + 0.5)
-        rays = np.stack([(u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+        self.width, self.height, fx, fy, cx, cy = cfg.rendered
+        near = cfg.near_m  # the window's frustum at the near plane (image rows grow downwards)
+        left, right = -cx / fx * near, (self.width - cx) / fx * near
+        top, bottom = cy / fy * near, -(self.height - cy) / fy * near
+        self._projection = p.computeProjectionMatrix(left, right, bottom, top, near, cfg.far_m)
+        u, v = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
+        rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
         self._rays_world = (rays @ self._rotation.T).astype(np.float32)  # scaled by depth along the axis
         self._eye = np.asarray(cfg.eye, dtype=np.float32)
 
     def capture(self, client) -> Capture:
         cfg = self.config
+        width, height = self.width, self.height
         _, _, rgba, depth_buffer, seg = client.getCameraImage(
-            cfg.width,
-            cfg.height,
+            width,
+            height,
             self._view,
             self._projection,
             shadow=0,
@@ -64,12 +71,12 @@ class Camera:
             lightSpecularCoeff=cfg.specular,
             renderer=p.ER_TINY_RENDERER,
         )
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
-        buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(cfg.height, cfg.width)
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
+        buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(height, width)
         near, far = cfg.near_m, cfg.far_m
         depth = far * near / (far - (far - near) * buffer)
         depth[buffer >= 1.0] = np.inf  # nothing rendered there
-        body = np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
+        body = np.asarray(seg, dtype=np.int32).reshape(height, width)
         return Capture(np.ascontiguousarray(rgba[..., :3]), depth.astype(np.float32), body)
 
     def points_world(self, depth: np.ndarray) -> np.ndarray:
@@ -77,7 +84,7 @@ class Camera:
         return self._rays_world * depth.reshape(-1, 1) + self._eye
 
     def pixel_of(self, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Project world points to image (u, v) pixel coordinates (columns, rows)."""
+        """Project world points to (u, v) pixel coordinates (columns, rows) of the full frame."""
         cam = (np.atleast_2d(points_world) - np.asarray(self.config.eye)) @ self._rotation
         u = self.config.fx * cam[:, 0] / cam[:, 2] + self.config.cx
         v = self.config.fy * cam[:, 1] / cam[:, 2] + self.config.cy

@@ -16,6 +16,7 @@ near the parts is simulated, capped in steps.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,13 +36,21 @@ class RssConfig:
     settle_steps: int = 480  # cap on letting the scene come to rest before O^+
 
 
-@dataclass(frozen=True)
 class Outcome:
-    """What the restorative manipulation did, before it is turned into an Attempt."""
+    """What the restorative manipulation did: the measured attempt, O^+, and the scene as the
+    next grasp will see it. That last view is rendered when it is first asked for, so a scene
+    that ends with this grasp (cleared, given up, its attempts counted) costs no render; nothing
+    moves the world in between, so it is the same view."""
 
-    attempt: Attempt
-    after: Heightmaps  # O^+
-    next: Heightmaps  # the scene as the next grasp will see it (after the carry-out)
+    def __init__(self, attempt: Attempt, after: Heightmaps, next_view: Callable[[], Heightmaps] | None = None):
+        self.attempt, self.after = attempt, after
+        self._next_view, self._next = next_view, None if next_view else after
+
+    @property
+    def next(self) -> Heightmaps:
+        if self._next is None:
+            self._next = self._next_view()
+        return self._next
 
 
 class RestorativeExecutor:
@@ -115,9 +124,6 @@ class RestorativeExecutor:
         if g:
             carried = self._carry_out(t, t_l, grasp.phi, target)
             world.settle(cfg.settle_steps)
-            next_maps = self.observe()
-        else:
-            next_maps = after
 
         attempt = Attempt(
             grasp=grasp,
@@ -132,7 +138,7 @@ class RestorativeExecutor:
             render_s=self.render_s - render0,
             total_s=time.perf_counter() - start,
         )
-        return Outcome(attempt, after, next_maps)
+        return Outcome(attempt, after, self.observe if g else None)
 
     def _pick(self, t, t_l, above, poses_before) -> tuple[str, int | None]:
         """Steps (1)-(3): approach, descend, close, lift. Returns the outcome and the held part."""
