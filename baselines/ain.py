@@ -30,6 +30,7 @@ from torch.nn import functional
 
 from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import resnet
+from fagl_bench.learning.device import autocast
 from fagl_bench.learning.ranet import COLOR_MEAN, COLOR_STD, NETS, RANetConfig, to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
 from fagl_bench.learning.rotations import N_ROTATIONS, angles_of, pad_to_diagonal, rotate, rotate_pixel
@@ -114,19 +115,19 @@ class AinMethod(ReplayNetAgent):
         if config.net not in NETS:
             raise ValueError(f"unknown net '{config.net}': choose {', '.join(NETS)}")
         torch.manual_seed(context.seed)
-        self.net = AffordanceInterpreter(NETS[config.net]).to(memory_format=torch.channels_last)
+        self.net = AffordanceInterpreter(NETS[config.net]).to(self.device, memory_format=torch.channels_last)
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=config.lr)
         self.replay = PrioritizedReplay(config.buffer, context.workspace.pixels, alpha=0.0)  # uniform
         self.replay_rng = np.random.default_rng([context.seed, 0xA19])
         self.updates = 0
 
     def _logits(self, color: torch.Tensor) -> torch.Tensor:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.config.bf16):
+        with autocast(self.device, self.config.bf16):
             return self.net(color.contiguous(memory_format=torch.channels_last)).float()
 
     def affordance(self, obs: Observation) -> np.ndarray:
         """P(graspable) over (16, 224, 224): the net run on the image turned 16 times."""
-        color, _ = to_tensors(obs.color[None], obs.depth[None])
+        color, _ = to_tensors(obs.color[None], obs.depth[None], self.device)
         size = color.shape[-1]
         padded, pad = pad_to_diagonal(color, multiple=16)
         phi = angles_of(np.arange(N_ROTATIONS), N_ROTATIONS)
@@ -134,7 +135,7 @@ class AinMethod(ReplayNetAgent):
         with torch.inference_mode():
             logits = self._logits(rotate(padded.expand(N_ROTATIONS, -1, -1, -1), -phi))
             graspable = rotate(torch.softmax(logits, 1)[:, GRASPABLE : GRASPABLE + 1], phi)
-        return graspable[:, 0, pad : pad + size, pad : pad + size].numpy()
+        return graspable[:, 0, pad : pad + size, pad : pad + size].cpu().numpy()
 
     # --- learning ----------------------------------------------------------------------------
 
@@ -162,7 +163,8 @@ class AinMethod(ReplayNetAgent):
         images, target = line_targets(
             color, action[:, 0], action[:, 1], phi + torch.pi * flip, labels, cfg.line_half_px
         )
-        self.net.train()
+        self.net.train()  # the targets are drawn on the host (Otsu); the images and targets then move
+        images, target = images.to(self.device), target.to(self.device)
         logits = self._logits(images)
         per_pixel = functional.cross_entropy(logits, target, ignore_index=IGNORE, reduction="none")
         on_line = (target == GRASPABLE) | (target == UNGRASPABLE)

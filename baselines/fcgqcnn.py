@@ -30,7 +30,7 @@ training grasp, so the budget in grasps is FAGL's.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +40,7 @@ from torch.nn import functional
 
 from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.learning.agent import AffordanceAgent
+from fagl_bench.learning.device import autocast, to_device
 from fagl_bench.learning.rotations import crop, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
 from fagl_bench.types import Attempt, Grasp, Observation
@@ -133,7 +134,7 @@ class FcGqcnnMethod(AffordanceAgent):
         config = config or FcGqcnnConfig()
         super().__init__(context, config)
         torch.manual_seed(context.seed)
-        self.net = GQCNN()
+        self.net = GQCNN().to(self.device)
         self.optimizer = torch.optim.SGD(
             self.net.parameters(), lr=config.lr, momentum=config.momentum, weight_decay=config.weight_decay
         )
@@ -149,7 +150,7 @@ class FcGqcnnMethod(AffordanceAgent):
     # --- acting ----------------------------------------------------------------------------
 
     def _logits(self, heights: torch.Tensor, depths: torch.Tensor) -> torch.Tensor:
-        with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.config.bf16):
+        with torch.inference_mode(), autocast(self.device, self.config.bf16):
             return self.net.forward_depths(heights, depths).float()
 
     def quality(self, obs: Observation) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -157,7 +158,8 @@ class FcGqcnnMethod(AffordanceAgent):
         the heightmap (row, col) each grid cell stands for (angle, i, j), and the depth bins."""
         size = obs.depth.shape[0]
         depths = depth_bins(obs.depth, self.context.gripper.min_tip_height_m)
-        heights = torch.as_tensor(obs.depth, dtype=torch.float32)[None, None]
+        heights = torch.as_tensor(obs.depth, dtype=torch.float32, device=self.device)[None, None]
+        bins = torch.as_tensor(depths, device=self.device)
         half = CROP_PX // 2
         n_cells = size // STRIDE
         grid = torch.arange(n_cells, dtype=torch.float32) * STRIDE
@@ -168,8 +170,8 @@ class FcGqcnnMethod(AffordanceAgent):
         for a in range(N_ANGLE_BINS):
             phi = angle_of(a)
             turned = functional.pad(rotate(heights, torch.tensor([-phi])), (half, half, half, half))
-            q = self._logits(turned, torch.as_tensor(depths))[0, :, :n_cells, :n_cells]
-            logits[a] = q.numpy()
+            q = self._logits(turned, bins)[0, :, :n_cells, :n_cells]
+            logits[a] = q.cpu().numpy()
             rows, cols = rotate_pixel(gr, gc, torch.tensor(phi), size)  # back to the heightmap frame
             cells[a] = torch.stack([torch.round(rows), torch.round(cols)], -1).long().numpy()
         return logits, cells, depths
@@ -270,9 +272,9 @@ class FcGqcnnMethod(AffordanceAgent):
         if n < self.config.batch:
             return {}
         positives = float(self.labels[:n].mean())
-        pos_weight = torch.tensor(min(max((1 - positives) / max(positives, 1e-3), 1.0), 20.0))
+        pos_weight = torch.tensor(min(max((1 - positives) / max(positives, 1e-3), 1.0), 20.0), device=self.device)
         self.net.train()
-        with one_thread():
+        with one_thread() if self.device == "cpu" else nullcontext():
             losses = self._steps(n, pos_weight)
         return {"loss": float(np.mean(losses)), "lr": self.config.lr, "positives": positives}
 
@@ -280,14 +282,14 @@ class FcGqcnnMethod(AffordanceAgent):
         cfg, losses = self.config, []
         for _ in range(cfg.updates_per_grasp):
             idx = self.sample_rng.choice(n, size=cfg.batch, replace=False)
-            x = torch.as_tensor(self.crops[idx].astype(np.float32))[:, None]
-            y = torch.as_tensor(self.labels[idx].astype(np.float32))
+            x = to_device(self.crops[idx].astype(np.float32), self.device)[:, None]
+            y = to_device(self.labels[idx].astype(np.float32), self.device)
             flips = self.sample_rng.integers(2, size=2)
             if flips[0]:  # the same grasp turned by 180 degrees
                 x = torch.flip(x, (-1, -2))
             if flips[1]:  # mirrored across the closing line
                 x = torch.flip(x, (-2,))
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+            with autocast(self.device, cfg.bf16):
                 logits = self.net(x).float().flatten()
             loss = functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pos_weight)
             self.optimizer.zero_grad(set_to_none=True)

@@ -32,6 +32,7 @@ from torch.nn import functional
 
 from fagl_bench.learning.agent import ReplayNetAgent
 from fagl_bench.learning.backbones import densenet
+from fagl_bench.learning.device import autocast
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.learning.replay import PrioritizedReplay
 from fagl_bench.learning.rotations import N_ROTATIONS, angles_of, pad_to_diagonal, rotate
@@ -127,7 +128,7 @@ class VglMethod(ReplayNetAgent):
         if config.net not in VGL_NETS:
             raise ValueError(f"unknown net '{config.net}': choose {', '.join(VGL_NETS)}")
         torch.manual_seed(context.seed)
-        self.net = VglNet(VGL_NETS[config.net]).to(memory_format=torch.channels_last)
+        self.net = VglNet(VGL_NETS[config.net]).to(self.device, memory_format=torch.channels_last)
         self.optimizer = torch.optim.SGD(
             self.net.parameters(), lr=config.lr, momentum=config.momentum, weight_decay=config.weight_decay
         )
@@ -136,17 +137,17 @@ class VglMethod(ReplayNetAgent):
         self.updates = 0
 
     def _forward(self, color, depth, phi) -> torch.Tensor:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.config.bf16):
-            return self.net(color.contiguous(memory_format=torch.channels_last), depth, phi).float()
+        with autocast(self.device, self.config.bf16):
+            return self.net(color.contiguous(memory_format=torch.channels_last), depth, phi.to(self.device)).float()
 
     def affordance(self, obs: Observation) -> np.ndarray:
         """Grasp values over (16, 224, 224): one pass of the net per rotation (batched)."""
-        color, depth = to_tensors(obs.color[None], obs.depth[None])
+        color, depth = to_tensors(obs.color[None], obs.depth[None], self.device)
         phi = angles_of(np.arange(N_ROTATIONS), N_ROTATIONS)
         self.net.eval()
         with torch.inference_mode():
             q = self._forward(color.expand(N_ROTATIONS, -1, -1, -1), depth.expand(N_ROTATIONS, -1, -1, -1), phi)
-        return q[:, 0].numpy()
+        return q[:, 0].cpu().numpy()
 
     # --- learning ----------------------------------------------------------------------------
 
@@ -175,22 +176,22 @@ class VglMethod(ReplayNetAgent):
         if len(self.replay) == 0:
             return {}
         idx = self.replay_indices()
-        color, depth = to_tensors(self.replay.color[idx], self.replay.depth[idx].astype(np.float32))
-        action = torch.as_tensor(self.replay.action[idx])
-        y = torch.as_tensor(self.replay.reward[idx])
+        color, depth = to_tensors(self.replay.color[idx], self.replay.depth[idx].astype(np.float32), self.device)
+        action = torch.as_tensor(self.replay.action[idx], device=self.device)
+        y = torch.as_tensor(self.replay.reward[idx], device=self.device)
         rows, cols, k = action[:, 0], action[:, 1], action[:, 2]
         symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS
         self.net.train()
         q = self._forward(
             color.repeat(2, 1, 1, 1), depth.repeat(2, 1, 1, 1), angles_of(torch.cat([k, symmetric]), N_ROTATIONS)
         )
-        b = torch.arange(2 * len(idx))
+        b = torch.arange(2 * len(idx), device=self.device)
         q = q[b, 0, rows.repeat(2), cols.repeat(2)]
         loss = functional.huber_loss(q, y.repeat(2), delta=self.config.huber_delta)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
         self.updates += 1
-        surprise = (q[: len(idx)].detach() - y).abs().numpy()
+        surprise = (q[: len(idx)].detach() - y).abs().cpu().numpy()
         self.replay.priority[idx] = surprise
         return {"loss": float(loss.detach()), "q_exec": float(q[: len(idx)].detach().mean()), "lr": self.config.lr}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from functools import wraps
+from functools import partial, wraps
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -15,6 +15,7 @@ from fagl_bench import __version__
 from fagl_bench.errors import FaglError
 from fagl_bench.options import (
     DeltaOption,
+    DeviceOption,
     FitOption,
     NetOption,
     ObjectsOption,
@@ -132,6 +133,7 @@ def run(
     ray: RayOption = None,
     seeds: SeedsOption = 1,
     wait: WaitOption = False,
+    device: DeviceOption = "auto",
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
@@ -144,7 +146,8 @@ def run(
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
     for k in range(seed, seed + seeds):
-        _run(EvalConfig(method, scenario, objects, attempts, k, **options), results, force, workers, ray, wait)
+        config = EvalConfig(method, scenario, objects, attempts, k, **options)
+        _run(config, results, force, workers, ray, wait, device)
 
 
 @command
@@ -162,14 +165,14 @@ def demo(
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run(config, results: Path, force: bool = False, workers: int = 1, ray: str | None = None, wait=False) -> None:
+def _run(config, results: Path, force=False, workers=1, ray: str | None = None, wait=False, device="auto") -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
     from fagl_bench.bench.run import check_run, run_benchmark
     from fagl_bench.render import print_run, run_progress
 
     check_run(config, results, workers)  # bad input is refused before the bar is drawn
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(config, results, force, advance, trained, workers=workers, ray_address=ray, wait=wait)
+        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device)
     print_run(result, config)
 
 
@@ -190,10 +193,7 @@ def table(
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.render import outcome_table, print_damaged, summary_table
 
-    if fmt not in ("rich", "markdown", "csv"):
-        raise FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv")
-    if by not in (None, "outcome"):
-        raise FaglError(f"unknown --by '{by}': choose outcome")
+    tables.check_options(fmt, by)
     damaged: list = []
     summary = tables.stored_table(results, objects, alpha, seeds, damaged)
     reference = paper_cells(summary.objects) if paper else None
@@ -251,6 +251,9 @@ def reproduce(
     net: NetOption = "lite",
     results: ResultsOption = Path("results"),
     workers: WorkersOption = 1,
+    ray: RayOption = None,
+    device: DeviceOption = "auto",
+    method: Annotated[list[str], typer.Option(help="Only these methods (repeat; default: all).")] = [],  # noqa: B006
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
     """The whole study: every method trained and evaluated on every scenario and object set, the
@@ -258,7 +261,7 @@ def reproduce(
     from fagl_bench.bench import study
     from fagl_bench.render import print_study, print_study_plan
 
-    jobs = study.plan(profile, seeds, attempts, net, results, workers)
+    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
@@ -266,7 +269,8 @@ def reproduce(
     def report(what: str, seconds_left: float) -> None:
         console.print(f"{what}: about {seconds_left / 60:.0f} min left", highlight=False)
 
-    wall = study.run_study(jobs, results, report, workers, evaluate=lambda c: _run(c, results, workers=workers))
+    evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
+    wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
     print_study(wall, study.write_outputs(results, profile, net, seeds))
 
 
@@ -286,12 +290,10 @@ def plot(
     """Figures from the stored rows and logs (and, for fig5, one grasp executed for the picture)."""
     from fagl_bench.bench.evaluate import EvalConfig
     from fagl_bench.bench.plots import make_plots
+    from fagl_bench.render import print_figures
 
     fig5 = EvalConfig(method, scenario, objects, 1, profile=profile, net=net, delta=delta)
-    for figure in make_plots(kind, results, out, objects, fig5, scene):
-        if figure.note:
-            console.print(figure.note, highlight=False)
-        console.print(f"wrote {figure.path}", highlight=False)
+    print_figures(make_plots(kind, results, out, objects, fig5, scene))
 
 
 @command
@@ -309,19 +311,19 @@ def train(
         int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
     ] = 1,
     wait: WaitOption = False,
+    device: DeviceOption = "auto",
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
     from fagl_bench.bench.profiles import TrainConfig
-    from fagl_bench.bench.store import ResultStore
     from fagl_bench.bench.train import train as run_training
     from fagl_bench.render import print_training, train_progress
 
     config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every)
-    config.validate()
-    ResultStore.open(results)
+    config.validate()  # before the bar is drawn (the results folder is checked as training starts)
     try:
         with train_progress(config) as advance:
-            print_training(run_training(config, results, on_grasp=advance, workers=workers, wait=wait), config)
+            result = run_training(config, results, on_grasp=advance, workers=workers, wait=wait, device=device)
+            print_training(result, config)
     except KeyboardInterrupt:
         err_console.print("interrupted: run the same command again to resume from the latest checkpoint")
         raise typer.Exit(code=130) from None
@@ -332,14 +334,15 @@ def latency(
     method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
     net: NetOption = "lite",
     calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
+    device: DeviceOption = "auto",
 ) -> None:
     """Median and p90 milliseconds per decision (observation in, grasp out)."""
     from fagl_bench.bench.latency import measure_latency
 
-    result = measure_latency(method, net=net, calls=calls)
+    result = measure_latency(method, net=net, calls=calls, device=device)
     what = f"{method} ({result.net})" if result.net else method
     console.print(
         f"{what}: median {result.median_ms:.1f} ms, p90 {result.p90_ms:.1f} ms per decision "
-        f"over {result.calls} calls, {result.threads} threads",
+        f"over {result.calls} calls, {result.threads} threads, {result.device}",
         highlight=False,
     )

@@ -62,12 +62,14 @@ class Method(Protocol):
 
 @dataclass
 class MethodContext:
-    """What a method is built with: the workspace grid, the gripper, a seed, and (oracle only) the world."""
+    """What a method is built with: the workspace grid, the gripper, a seed, where its networks
+    run ('cpu' or 'cuda'), and (oracle only) the world."""
 
     seed: int = 0
     workspace: WorkspaceConfig = field(default_factory=lambda: DEFAULT_WORLD.workspace)
     gripper: GripperConfig = field(default_factory=GripperConfig)
     world: object | None = None
+    device: str = "cpu"
 
     def rng(self) -> np.random.Generator:
         return np.random.default_rng([self.seed, 0xFA61])
@@ -148,13 +150,15 @@ class MethodSpec:
             options["epsilon_decay"] = epsilon_decay
         return _load(self.config)(**options)
 
-    def make(self, seed: int = 0, config: object | None = None, world: object | None = None) -> Method:
+    def make(
+        self, seed: int = 0, config: object | None = None, world: object | None = None, device: str = "cpu"
+    ) -> Method:
         """Build the method; only a privileged one is handed the world."""
-        return self.build(MethodContext(seed=seed, world=world), config)
+        return self.build(MethodContext(seed=seed, world=world, device=device), config)
 
     def build(self, context: MethodContext, config: object | None = None) -> Method:
         if not self.privileged:
-            context = MethodContext(context.seed, context.workspace, context.gripper, world=None)
+            context = MethodContext(context.seed, context.workspace, context.gripper, None, context.device)
         cls = _load(self.target)
         return cls(context) if config is None else cls(context, config)
 

@@ -24,6 +24,9 @@ RayOption = Annotated[
     Optional[str],  # noqa: UP045 - typer reads the annotation
     typer.Option(help="Play scenes as Ray tasks: a cluster address, 'auto', or 'local' (needs fagl-bench[ray])."),
 ]
+DeviceOption = Annotated[
+    str, typer.Option(help="Where the networks run: auto (CUDA when there is a GPU), cpu or cuda.")
+]
 WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
 ]

@@ -144,6 +144,13 @@ def print_damaged(damaged: list) -> None:
         err_console.print(f"[yellow]not in the table:[/] {exc}", highlight=False, soft_wrap=True)
 
 
+def print_figures(figures) -> None:
+    for figure in figures:
+        if figure.note:
+            console.print(figure.note, highlight=False)
+        console.print(f"wrote {figure.path}", highlight=False)
+
+
 def print_scene(report, seed: int, preview: bool) -> None:
     """What `fagl-bench scenes` built and wrote."""
     console.print(scene_table(report, seed))

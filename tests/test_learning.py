@@ -58,7 +58,7 @@ class TableNet(nn.Module):
         return self.q.unsqueeze(0).expand(color.shape[0], -1, -1, -1) + 0 * depth
 
 
-def tiny_tensors(color, depth):
+def tiny_tensors(color, depth, device="cpu"):
     return torch.as_tensor(color).permute(0, 3, 1, 2).float() / 255, torch.as_tensor(depth).float().unsqueeze(1)
 
 

@@ -11,6 +11,7 @@ import torch
 from fagl_bench.bench.profiles import check_net
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
+from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import method_spec
 from fagl_bench.sim.camera import Camera, observe
 from fagl_bench.sim.objects import load_object_set
@@ -27,12 +28,16 @@ class Latency:
     median_ms: float
     p90_ms: float
     threads: int
+    device: str = "cpu"
 
 
-def measure_latency(method_name: str, net: str = "lite", calls: int = 60, warmup: int = 5, method=None) -> Latency:
+def measure_latency(
+    method_name: str, net: str = "lite", calls: int = 60, warmup: int = 5, method=None, device: str = "cpu"
+) -> Latency:
     """Time `act` on one observation of each scenario's first fixed scene, cycling through them."""
     spec = method_spec(method_name)
     check_net(net)
+    device = resolve_device(device)
     if calls < 50:
         raise FaglError(f"--calls must be at least 50, got {calls}")
     objects = load_object_set("seen")
@@ -40,7 +45,7 @@ def measure_latency(method_name: str, net: str = "lite", calls: int = 60, warmup
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
         if method is None:
-            method = spec.make(config=spec.make_config(net) if spec.learned else None, world=world)
+            method = spec.make(config=spec.make_config(net) if spec.learned else None, world=world, device=device)
         scenes, observations = [], []
         for name in SCENARIOS:
             seed = eval_seeds(load_scenario(name))[0]
@@ -66,4 +71,5 @@ def measure_latency(method_name: str, net: str = "lite", calls: int = 60, warmup
         float(np.median(ms)),
         float(np.percentile(ms, 90)),
         torch.get_num_threads(),
+        device,
     )

@@ -16,13 +16,12 @@ from pathlib import Path
 
 from fagl_bench.bench.episode import PROTOCOL
 from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, scene_seeds
-from fagl_bench.bench.workers import check_workers, discard, in_order, spawn_pool
-from fagl_bench.errors import FaglError
+from fagl_bench.bench.workers import check_workers, connect_ray, discard, in_order, spawn_pool
 
 _RUNNER: SceneRunner | None = None
 
 
-def _build_runner(config: dict, results: str | None, threads: int) -> SceneRunner:
+def _build_runner(config: dict, results: str | None, threads: int, device: str = "cpu") -> SceneRunner:
     import torch
 
     torch.set_num_threads(threads)
@@ -31,13 +30,13 @@ def _build_runner(config: dict, results: str | None, threads: int) -> SceneRunne
     if eval_config.learned:
         from fagl_bench.bench.train import load_trained
 
-        method = load_trained(Path(results), eval_config.train_config())
+        method = load_trained(Path(results), eval_config.train_config(), device)
     return SceneRunner(eval_config, method)
 
 
-def _init_worker(config: dict, results: str | None, threads: int) -> None:
+def _init_worker(config: dict, results: str | None, threads: int, device: str) -> None:
     global _RUNNER
-    _RUNNER = _build_runner(config, results, threads)
+    _RUNNER = _build_runner(config, results, threads, device)
 
 
 def _play(scene_seed: int, cap: int) -> tuple[int, list[dict]]:
@@ -52,6 +51,7 @@ def evaluate_parallel(
     on_attempt: Callable[[dict], None] | None = None,
     on_scene: Callable[[int, list[dict]], None] | None = None,
     done: list[dict] | None = None,
+    device: str = "cpu",
 ) -> list[dict]:
     """The protocol's rows, with scenes played by `workers` processes (or Ray actors)."""
     config.validate()
@@ -64,7 +64,7 @@ def evaluate_parallel(
     threads = max(1, (os.cpu_count() or 1) // workers)
     play = _ray_scenes if ray_address else _local_scenes
     empty_scenes = 0
-    scenes = play(asdict(config), str(results), seeds, config.attempts, workers, threads, ray_address)
+    scenes = play(asdict(config), str(results), seeds, config.attempts, workers, threads, ray_address, device)
     try:
         for scene_seed, scene in scenes:
             if len(rows) >= config.attempts:
@@ -83,9 +83,9 @@ def evaluate_parallel(
 
 
 def _local_scenes(
-    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address
+    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address, device: str
 ) -> Iterator[tuple[int, list[dict]]]:
-    pool = spawn_pool(workers, _init_worker, (config, results, threads))
+    pool = spawn_pool(workers, _init_worker, (config, results, threads, device))
     # two scenes per worker in flight, so no worker idles while the oldest scene finishes
     scenes = in_order(lambda _i: pool.submit(_play, next(seeds), cap), 2 * workers, 2 * workers)
     try:
@@ -96,19 +96,14 @@ def _local_scenes(
 
 
 def _ray_scenes(
-    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str
+    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str, device: str
 ) -> Iterator[tuple[int, list[dict]]]:
-    try:
-        import ray
-    except ImportError:
-        raise FaglError("--ray needs Ray: pip install 'fagl-bench[ray]'") from None
-    if not ray.is_initialized():
-        ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
+    ray = connect_ray(address)
 
-    @ray.remote(num_cpus=1)
+    @ray.remote(num_cpus=1, num_gpus=1 if device == "cuda" else 0)
     class SceneWorker:
         def __init__(self, config: dict, results: str, threads: int):
-            self.runner = _build_runner(config, results, threads)
+            self.runner = _build_runner(config, results, threads, device)
 
         def play(self, scene_seed: int, cap: int) -> tuple[int, list[dict]]:
             return scene_seed, self.runner.play(scene_seed, cap)

@@ -103,7 +103,9 @@ class TrainConfig:
         grasps = f"_{self.grasps}" if self.grasps else ""
         return f"{self.method}__{self.profile}{stage}{grasps}__{self.net}__delta{self.delta:g}__seed{self.seed}"
 
-    def build(self, world=None):
-        """The method as this run trains it: its config for the net, delta and profile."""
+    def build(self, world=None, device: str = "cpu"):
+        """The method as this run trains it: its config for the net, delta and profile; its
+        networks on `device` (an execution setting, like the thread count: not part of the run)."""
         spec = method_spec(self.method)
-        return spec.make(self.seed, spec.make_config(self.net, self.delta, EPSILON_DECAY[self.profile]), world)
+        config = spec.make_config(self.net, self.delta, EPSILON_DECAY[self.profile])
+        return spec.make(self.seed, config, world, device)

@@ -15,6 +15,7 @@ from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.errors import FaglError
+from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import method_spec
 from fagl_bench.metrics import aadg, gsr
 from fagl_bench.sim.objects import load_object_set
@@ -54,21 +55,24 @@ def run_benchmark(
     workers: int = 1,
     ray_address: str | None = None,
     wait: bool = False,
+    device: str = "cpu",
 ) -> RunResult:
     """Evaluate (training a learned method first if it has no checkpoint) and store the rows.
 
     A complete run with the same configuration is not run again (unless `force`); an interrupted
     one resumes after the last scene it finished, so it ends with exactly the planned attempts,
     none repeated and none lost. A stored run of the same id with other settings is refused, and
-    so is a run another process is writing (unless `wait`: then this one waits for it).
+    so is a run another process is writing (unless `wait`: then this one waits for it). A learned
+    method's networks run on `device` (an execution setting: it is not part of the run).
     """
     check_run(config, results, workers)
+    device = resolve_device(device)
     store = ResultStore.open(results)
     with store.lock(config.run_id, wait):
-        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address)
+        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device)
 
 
-def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address) -> RunResult:
+def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device) -> RunResult:
     results, run_id = store.root, config.run_id
     previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
@@ -94,9 +98,9 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
             collectors = 1 if ray_address else method_spec(config.method).training_workers(workers)
-            train(train_config, results, on_grasp=on_train_grasp, workers=collectors)
+            train(train_config, results, on_grasp=on_train_grasp, workers=collectors, device=device)
         if workers == 1 and not ray_address:
-            method = load_trained(results, train_config)
+            method = load_trained(results, train_config, device)
     scenes_done = sorted({int(r["scene_seed"]) for r in done})
     store.write_rows(run_id, done)
     store.write_manifest(run_id, manifest(config, 0.0, len(done), complete=False, scenes_done=scenes_done))
@@ -118,7 +122,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
     else:
         from fagl_bench.bench.pool import evaluate_parallel
 
-        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done)
+        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device)
     wall = time.perf_counter() - start
     store.write_manifest(run_id, manifest(config, wall, len(rows), complete=True, scenes_done=scenes_done))
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))

@@ -31,6 +31,7 @@ from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.errors import FaglError
+from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import REGISTRY, method_spec
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -73,19 +74,26 @@ def plan(
     net: str = "lite",
     results: Path | None = None,
     workers: int = 1,
+    methods: list[str] | None = None,
+    device: str = "cpu",
 ) -> list[Job]:
-    """Every job of the study, in the order they run; bad settings (and a results folder that is
-    not ours) are refused first."""
+    """Every job of the study (of `methods` only, if given), in the order they run; bad settings
+    (and a results folder that is not ours) are refused first."""
     check_profile(profile)
     check_net(net)
     check_workers(workers)
+    resolve_device(device)
     if seeds < 1 or attempts < 1:
         raise FaglError("--seeds and --attempts must be at least 1")
+    for name in methods or ():
+        method_spec(name)
     if results is not None:
         ResultStore.open(results)
     jobs: list[Job] = []
     for seed in range(seeds):
         for name, spec in REGISTRY.items():
+            if methods and name not in methods:
+                continue
             deltas = (1.0, *ABLATION_DELTAS) if name == "fagl" else (1.0,)
             for delta in deltas:
                 if spec.learned:
@@ -134,28 +142,35 @@ def run_study(
     report: Callable[[str, float], None] | None = None,
     workers: int = 1,
     evaluate: Callable[[EvalConfig], None] | None = None,
+    device: str = "cpu",
+    ray_address: str | None = None,
 ) -> float:
     """Run the jobs not yet stored, in order; `report(what, seconds_left)` before each job (and
     as each training run side by side finishes). `evaluate(config)` runs an evaluation job (by
-    default `run_benchmark` with `workers`; the CLI passes one that draws a progress bar)."""
+    default `run_benchmark` with `workers`, `device` and `ray_address`; the CLI passes one that
+    draws a progress bar). With `ray_address` the trainings left run as Ray tasks (one CPU each,
+    or one GPU with `device` 'cuda') and the evaluations as Ray actors; checkpoints and rows land
+    in `results`, which on a cluster must be a folder every node mounts."""
     check_workers(workers)
     ResultStore.open(results)
+    device = resolve_device(device)
 
     def execute(job: Job) -> None:
         if job.kind == "train":
-            train(job.config, results, workers=method_spec(job.config.method).training_workers(workers))
+            spec = method_spec(job.config.method)
+            train(job.config, results, workers=spec.training_workers(workers), device=device)
         elif evaluate is not None:
             evaluate(job.config)
         else:
             from fagl_bench.bench.run import run_benchmark
 
-            run_benchmark(job.config, results, workers=workers)
+            run_benchmark(job.config, results, workers=workers, ray_address=ray_address, device=device)
 
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()
     trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results)]
-    if workers > 1 and len(trainings) > 1:
-        spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report)
+    if trainings and (ray_address or (workers > 1 and len(trainings) > 1)):
+        spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address)
     for i, job in enumerate(jobs):
         if job_done(job, results):
             continue
@@ -170,19 +185,20 @@ def run_study(
     return time.perf_counter() - start
 
 
-def _train(config: dict, results: str) -> None:
+def _train(config: dict, results: str, device: str = "cpu") -> None:
     import torch
 
     torch.set_num_threads(1)
-    train(TrainConfig(**config), Path(results))
+    train(TrainConfig(**config), Path(results), device=device)
 
 
-def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[float, float]:
-    """The trainings left, `workers` at a time in spawned processes, longest first; returns the
-    phase's (wall seconds, estimated seconds) for the estimates that follow."""
+def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address) -> tuple[float, float]:
+    """The trainings left, `workers` at a time in spawned processes (or as Ray tasks, as many at a
+    time as the cluster has room for), longest first; returns the phase's (wall seconds,
+    estimated seconds) for the estimates that follow."""
     from concurrent.futures import FIRST_COMPLETED, wait
 
-    from fagl_bench.bench.workers import discard, spawn_pool
+    from fagl_bench.bench.workers import TaskPool
 
     def left(job: Job) -> float:
         return job.estimate_s(workers) * (1.0 - job_progress(job, results))
@@ -192,9 +208,9 @@ def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[floa
     if report:
         report(f"training {len(trainings)} runs, {workers} at a time", remaining_s(jobs, results, 1.0, workers))
     t0 = time.perf_counter()
-    pool = spawn_pool(workers)
+    pool = TaskPool(workers, ray_address, num_gpus=1 if device == "cuda" else 0)
     try:
-        running = {pool.submit(_train, asdict(j.config), str(results)): j for j in trainings}
+        running = {pool.submit(_train, asdict(j.config), str(results), device): j for j in trainings}
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
@@ -207,7 +223,7 @@ def _train_side_by_side(jobs, trainings, results, workers, report) -> tuple[floa
     except BaseException:
         # a failed training or Ctrl-C ends the study now: the trainings beside it keep their last
         # checkpoint (every 50 grasps) and resume from it; the queued ones are not started
-        discard(pool)
+        pool.discard()
         raise
     pool.shutdown()
     return time.perf_counter() - t0, estimated

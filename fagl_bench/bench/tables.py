@@ -175,6 +175,14 @@ def object_set_name(objects: str) -> str:
     return Path(objects).name if "/" in objects else objects
 
 
+def check_options(fmt: str, by: str | None = None) -> None:
+    """The output formats and breakdowns `fagl-bench table` knows."""
+    if fmt not in ("rich", "markdown", "csv"):
+        raise FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv")
+    if by not in (None, "outcome"):
+        raise FaglError(f"unknown --by '{by}': choose outcome")
+
+
 def stored_rows(results: Path, seeds: int | None = None, damaged: list | None = None) -> pd.DataFrame:
     """Every stored row (of seeds 0..seeds-1 only, if given); with a `damaged` list, the runs whose
     files cannot be read are left out and appended to it instead of raising."""

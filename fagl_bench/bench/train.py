@@ -27,6 +27,7 @@ from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
+from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import method_spec
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -60,16 +61,19 @@ def train(
     stop_after: int | None = None,
     workers: int = 1,
     wait: bool = False,
+    device: str = "cpu",
 ) -> TrainResult:
     """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests).
 
     `workers` > 1 plays the training scenes in that many processes, for methods whose training
     data does not depend on their policy (`offline_data`, see bench/collect.py); the others learn
     from their own grasps as they go, which no second process can play ahead of them. One process
-    trains a run: a second is refused with the holder's PID, or waits for it (`wait`).
+    trains a run: a second is refused with the holder's PID, or waits for it (`wait`). The
+    networks run on `device` ('cpu' or 'cuda', see learning/device.py); the checkpoint loads on either.
     """
     config.validate()
     check_workers(workers)
+    device = resolve_device(device)
     if workers > 1 and not method_spec(config.method).offline_data:
         raise FaglError(
             f"'{config.method}' learns from its own grasps, so no other worker can play its training "
@@ -78,10 +82,10 @@ def train(
     ResultStore.open(results)  # checkpoints live in a results folder of ours
     folder = checkpoint_dir(results, config)
     with folder_lock(folder, f"training {config.run_id}", wait):
-        return _train_locked(config, folder, on_grasp, stop_after, workers)
+        return _train_locked(config, folder, on_grasp, stop_after, workers, device)
 
 
-def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers) -> TrainResult:
+def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers, device) -> TrainResult:
     latest, final, log_path = folder / "latest.pt", folder / "final.pt", folder / "log.parquet"
     remedy = f"delete {folder} to train this run again"
     offline = method_spec(config.method).offline_data
@@ -89,7 +93,7 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
     if final.exists():  # already trained to this budget
         log = read_parquet(log_path, remedy) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
-    method = config.build()
+    method = config.build(device=device)
     position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
     log_rows: list[dict] = []
     if latest.exists():
@@ -243,7 +247,13 @@ def _learn_offline(method, config: TrainConfig, position: dict, learned, workers
 def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: list[dict], log_path: Path) -> None:
     import torch
 
-    meta = {"train_config": asdict(config), **position, "budget": config.budget, "threads": torch.get_num_threads()}
+    meta = {
+        "train_config": asdict(config),
+        **position,
+        "budget": config.budget,
+        "threads": torch.get_num_threads(),
+        "device": method.device,
+    }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = log_path.with_name(log_path.name + ".tmp")
     pd.DataFrame(log_rows).to_parquet(tmp, index=False)
@@ -260,9 +270,9 @@ def _check_meta(meta: dict, config: TrainConfig) -> None:
             )
 
 
-def load_trained(results: Path, config: TrainConfig):
-    """The trained method for this configuration, from its final checkpoint."""
-    method = config.build()
+def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
+    """The trained method for this configuration, from its final checkpoint, on `device`."""
+    method = config.build(device=device)
     meta = method.load(final_checkpoint(results, config))
     _check_meta(meta, config)
     return method

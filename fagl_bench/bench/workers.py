@@ -44,6 +44,47 @@ def discard(pool: ProcessPoolExecutor) -> None:
         process.join(timeout=10)
 
 
+class TaskPool:
+    """Calls run elsewhere: `workers` spawned local processes, or Ray tasks on a cluster
+    (`ray_address`: an address, 'auto' or 'local'), each given one CPU (and `num_gpus`)."""
+
+    def __init__(self, workers: int, ray_address: str | None = None, num_gpus: float = 0):
+        self.ray = connect_ray(ray_address) if ray_address else None
+        self.num_gpus = num_gpus
+        self.pool = None if self.ray else spawn_pool(workers)
+        self.refs: list = []
+
+    def submit(self, function: Callable, *args) -> Future:
+        if self.pool is not None:
+            return self.pool.submit(function, *args)
+        ref = self.ray.remote(num_cpus=1, num_gpus=self.num_gpus)(function).remote(*args)
+        self.refs.append(ref)
+        return ref.future()
+
+    def discard(self) -> None:
+        """End what runs and what waits (a Ray task is killed with its worker process)."""
+        if self.pool is not None:
+            discard(self.pool)
+            return
+        for ref in self.refs:
+            self.ray.cancel(ref, force=True)
+
+    def shutdown(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def connect_ray(address: str):
+    """The `ray` module, connected to the cluster at `address` ('local' starts one here)."""
+    try:
+        import ray
+    except ImportError:
+        raise FaglError("--ray needs Ray: pip install 'fagl-bench[ray]'") from None
+    if not ray.is_initialized():
+        ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
+    return ray
+
+
 def in_order(submit: Callable[[int], Future | None], in_flight: int, ahead: int) -> Iterator:
     """The results of calls 0, 1, 2, ... in that order, however they finish.
 

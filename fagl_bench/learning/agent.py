@@ -29,6 +29,7 @@ class AffordanceAgent:
     def __init__(self, context: MethodContext, config):
         self.context = context
         self.config = config
+        self.device = context.device  # where its networks run
         self.rng = context.rng()
         self.memory = RetryMemory(radius_px=6)
         self.last_explored = False  # whether the last grasp was a random exploration grasp

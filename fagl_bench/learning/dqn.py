@@ -20,6 +20,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
+from fagl_bench.learning.device import autocast
 from fagl_bench.learning.ranet import at_pixels
 from fagl_bench.learning.replay import PrioritizedReplay
 from fagl_bench.learning.rotations import rotate, rotate_pixel
@@ -38,7 +39,7 @@ class DQNConfig:
     buffer: int = 3000
     per_alpha: float = 0.6
     per_beta: float = 0.4
-    bf16: bool = True  # autocast on CPU for speed; weights stay float32
+    bf16: bool = True  # bf16 autocast on the device for speed; weights stay float32
     augment: bool = True  # rotate each replayed sample by a random multiple of the angle step
     loss: str = "mse"  # "mse" on the feedback (Eq. 7), or "bce" on binary labels (logits out)
 
@@ -87,9 +88,9 @@ def rotate_samples(
 class DoubleDQN:
     """The online/target pair, its optimiser and one update step from a prioritized replay."""
 
-    def __init__(self, net: nn.Module, config: DQNConfig, seed: int = 0):
-        self.config = config
-        self.online = net.to(memory_format=torch.channels_last)
+    def __init__(self, net: nn.Module, config: DQNConfig, seed: int = 0, device: str = "cpu"):
+        self.config, self.device = config, device
+        self.online = net.to(device, memory_format=torch.channels_last)
         self.target = copy.deepcopy(self.online).eval()
         for p in self.target.parameters():
             p.requires_grad_(False)
@@ -105,7 +106,7 @@ class DoubleDQN:
         net = net or self.online
         was_training = net.training
         net.eval()
-        with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.config.bf16):
+        with torch.inference_mode(), autocast(self.device, self.config.bf16):
             q = net(
                 color.contiguous(memory_format=torch.channels_last), depth.contiguous(memory_format=torch.channels_last)
             )
@@ -116,12 +117,12 @@ class DoubleDQN:
         """One gradient step on a prioritized batch; returns the loss and statistics."""
         cfg = self.config
         idx, weights = replay.sample(cfg.batch, self.rng)
-        color, depth = to_tensors(replay.color[idx], replay.depth[idx].astype(np.float32))
-        action = torch.as_tensor(replay.action[idx])
-        reward = torch.as_tensor(replay.reward[idx])
+        color, depth = to_tensors(replay.color[idx], replay.depth[idx].astype(np.float32), self.device)
+        action = torch.as_tensor(replay.action[idx], device=self.device)
+        reward = torch.as_tensor(replay.reward[idx], device=self.device)
         if cfg.augment and not cfg.bootstrap:
             n_angles = self.online.config.n_angles if hasattr(self.online, "config") else 18
-            steps = torch.as_tensor(self.rng.integers(n_angles, size=len(idx)))
+            steps = torch.as_tensor(self.rng.integers(n_angles, size=len(idx)), device=self.device)
             color, depth, action = rotate_samples(color, depth, action, steps, n_angles)
         if cfg.bootstrap and next_q is not None:
             q_online_next, q_target_next, done = next_q(idx, self)
@@ -130,16 +131,16 @@ class DoubleDQN:
             y = reward
         self.online.train()
         rows, cols, angles = action[:, 0], action[:, 1], action[:, 2]
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+        with autocast(self.device, cfg.bf16):
             # Q at the executed pixels only (every angle channel): the loss reads nothing else
             coarse = getattr(self.online, "coarse", self.online)(  # a net without one maps at full resolution
                 color.contiguous(memory_format=torch.channels_last), depth.contiguous(memory_format=torch.channels_last)
             ).float()
         q = at_pixels(coarse, rows, cols, color.shape[-1])  # (B, n_angles)
-        b = torch.arange(len(idx))
+        b = torch.arange(len(idx), device=self.device)
         q_exec = q[b, angles]
         q_opp = q[b, opposite(angles, q.shape[1])]
-        w = torch.as_tensor(weights)
+        w = torch.as_tensor(weights, device=self.device)
         if cfg.loss == "bce":  # the net outputs logits of grasp success
             bce = functional.binary_cross_entropy_with_logits
             per_sample = (bce(q_exec, y, reduction="none") + bce(q_opp, y, reduction="none")) / 2
@@ -156,7 +157,7 @@ class DoubleDQN:
         self.updates += 1
         if self.updates % cfg.tau == 0:
             self.target.load_state_dict(self.online.state_dict())
-        replay.update(idx, error.detach().numpy())
+        replay.update(idx, error.detach().cpu().numpy())
         return {"loss": float(loss.detach()), "q_exec": float(q_exec.detach().mean()), "lr": self.lr}
 
     def state_dict(self) -> dict:

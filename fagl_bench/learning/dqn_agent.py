@@ -40,7 +40,7 @@ class DqnAgent(AffordanceAgent):
         if config.net not in NETS:
             raise ValueError(f"unknown net '{config.net}': choose {', '.join(NETS)}")
         torch.manual_seed(context.seed)
-        self.dqn = DoubleDQN(self.build_net(config), config.dqn, seed=context.seed)
+        self.dqn = DoubleDQN(self.build_net(config), config.dqn, seed=context.seed, device=self.device)
         self.replay = PrioritizedReplay(
             config.dqn.buffer, context.workspace.pixels, config.dqn.per_alpha, config.dqn.per_beta
         )
@@ -56,8 +56,8 @@ class DqnAgent(AffordanceAgent):
 
     def affordance(self, obs: Observation) -> np.ndarray:
         """Q over (18, 224, 224) for one observation."""
-        color, depth = to_tensors(obs.color[None], obs.depth[None])
-        return self.dqn.q_values(color, depth)[0].numpy()
+        color, depth = to_tensors(obs.color[None], obs.depth[None], self.device)
+        return self.dqn.q_values(color, depth)[0].cpu().numpy()
 
     def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
         self.replay.add(obs.color, obs.depth, attempt.grasp.pixel, self.label(attempt))

@@ -18,6 +18,7 @@ from torch import nn
 from torch.nn import functional
 
 from fagl_bench.learning.backbones import resnet
+from fagl_bench.learning.device import to_device
 
 DEPTH_SCALE_M = 0.05  # depth heightmaps are divided by this before entering the net
 COLOR_MEAN = (0.45, 0.45, 0.45)
@@ -95,7 +96,7 @@ def at_pixels(coarse: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor, size
 
 
 def to_tensors(color, depth, device: str = "cpu") -> tuple[torch.Tensor, torch.Tensor]:
-    """Heightmaps (B, H, W, 3) uint8 and (B, H, W) float as network inputs."""
-    c = torch.as_tensor(color, device=device).permute(0, 3, 1, 2).float().div_(255.0)
-    d = torch.as_tensor(depth, device=device).float().unsqueeze(1)
+    """Heightmaps (B, H, W, 3) uint8 and (B, H, W) float as network inputs on `device`."""
+    c = to_device(color, device).permute(0, 3, 1, 2).float().div_(255.0)
+    d = to_device(depth, device).float().unsqueeze(1)
     return c, d

@@ -33,9 +33,10 @@ def angles_of(indices, n_angles: int, span: float = 2 * math.pi) -> torch.Tensor
 def rotate(x: torch.Tensor, theta: torch.Tensor | float, mode: str = "bilinear") -> torch.Tensor:
     """Each image of (B, C, H, W) turned by its theta about the image centre."""
     b, _, h, w = x.shape
-    theta = torch.as_tensor(theta, dtype=x.dtype).expand(b) if not torch.is_tensor(theta) or theta.dim() == 0 else theta
-    zero = torch.zeros_like(theta, dtype=x.dtype)
-    affine = _affine(theta.to(x.dtype), 1.0, 1.0, zero, zero)
+    theta = torch.as_tensor(theta, dtype=x.dtype, device=x.device)
+    theta = theta.expand(b) if theta.dim() == 0 else theta.to(x.device, x.dtype)
+    zero = torch.zeros_like(theta)
+    affine = _affine(theta, 1.0, 1.0, zero, zero)
     grid = functional.affine_grid(affine, [b, 1, h, w], align_corners=False)
     return functional.grid_sample(x, grid, mode=mode, padding_mode="zeros", align_corners=False)
 
@@ -44,10 +45,11 @@ def crop(x: torch.Tensor, rows, cols, theta: torch.Tensor, size: int) -> torch.T
     """(B, C, size, size) windows of (B, C, H, W), each centred on its (row, col) of the scene turned
     by its theta about that cell: with theta = -phi the grasp at the centre closes along the columns."""
     b, _, h, w = x.shape
-    rows, cols = torch.as_tensor(rows, dtype=x.dtype), torch.as_tensor(cols, dtype=x.dtype)
+    rows = torch.as_tensor(rows, dtype=x.dtype, device=x.device)
+    cols = torch.as_tensor(cols, dtype=x.dtype, device=x.device)
     tx = (cols + 0.5) * 2 / w - 1
     ty = (rows + 0.5) * 2 / h - 1
-    affine = _affine(torch.as_tensor(theta, dtype=x.dtype), size / w, size / h, tx, ty)
+    affine = _affine(torch.as_tensor(theta, dtype=x.dtype, device=x.device), size / w, size / h, tx, ty)
     grid = functional.affine_grid(affine, [b, 1, size, size], align_corners=False)
     return functional.grid_sample(x, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
 

@@ -1,0 +1,64 @@
+"""Where the networks run: --device auto|cpu|cuda, and a study whose trainings are Ray tasks."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.train import final_checkpoint, load_trained, train
+from fagl_bench.cli import app
+from fagl_bench.errors import FaglError
+from fagl_bench.learning.checkpoint import load_checkpoint
+from fagl_bench.learning.device import resolve_device
+
+from .test_cli import assert_one_line_error
+
+NO_GPU = not torch.cuda.is_available()
+
+
+@pytest.mark.skipif(not NO_GPU, reason="this machine has a GPU")
+def test_auto_picks_the_cpu_and_cuda_without_a_gpu_is_one_line(tmp_path):
+    assert resolve_device("auto") == "cpu" and resolve_device("cpu") == "cpu"
+    with pytest.raises(FaglError, match="--device cuda: torch .* sees no GPU"):
+        resolve_device("cuda")
+    invoke = CliRunner().invoke
+    for args in (
+        ["train", "--method", "aspn", "--profile", "smoke", "--grasps", "1", "--results", str(tmp_path)],
+        ["run", "--method", "aspn", "--profile", "smoke", "--results", str(tmp_path)],
+        ["latency", "--method", "fagl", "--calls", "50"],
+        ["reproduce", "--profile", "smoke", "--dry-run", "--results", str(tmp_path)],
+    ):
+        assert_one_line_error(invoke(app, [*args, "--device", "cuda"]), "--device cuda")
+    assert_one_line_error(invoke(app, ["latency", "--device", "tpu"]), "unknown --device 'tpu'")
+    assert not (tmp_path / "checkpoints").exists()  # refused before any training
+
+
+def test_a_checkpoint_records_its_device_and_loads_on_the_cpu(tmp_path):
+    config = TrainConfig("aspn", "smoke", stage="blocks", grasps=2)
+    train(config, tmp_path, device="auto")
+    meta = load_checkpoint(final_checkpoint(tmp_path, config))["meta"]
+    assert meta["device"] == resolve_device("auto")
+    method = load_trained(tmp_path, config, device="cpu")
+    assert method.device == "cpu" and next(method.dqn.online.parameters()).device.type == "cpu"
+
+
+@pytest.mark.slow
+def test_reproduce_on_ray_gives_the_tables_of_local_workers(tmp_path):
+    pytest.importorskip("ray")
+    args = ["reproduce", "--profile", "smoke", "--attempts", "2", "--method", "aspn", "--method", "fcgqcnn"]
+    args += ["--workers", "2"]
+    local = CliRunner().invoke(app, [*args, "--results", str(tmp_path / "local")])
+    assert local.exit_code == 0, local.output
+    try:
+        on_ray = CliRunner().invoke(app, [*args, "--ray", "local", "--results", str(tmp_path / "ray")])
+    finally:
+        import ray
+
+        ray.shutdown()
+    assert on_ray.exit_code == 0, on_ray.output
+    for name in ("table_I.csv", "table_II.csv"):
+        ours = (tmp_path / "ray" / "studies" / "smoke" / name).read_text()
+        assert ours == (tmp_path / "local" / "studies" / "smoke" / name).read_text(), name
+        assert "aspn-lite-smoke-d1" in ours and "fcgqcnn-lite-smoke-d1" in ours
