@@ -170,7 +170,7 @@ def _run(config, results: Path, force=False, workers=1, ray: str | None = None, 
     from fagl_bench.bench.run import check_run, run_benchmark
     from fagl_bench.render import print_run, run_progress
 
-    check_run(config, results, workers)  # bad input is refused before the bar is drawn
+    check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
     with run_progress(config) as (advance, trained):
         result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device)
     print_run(result, config)
@@ -261,7 +261,7 @@ def reproduce(
     from fagl_bench.bench import study
     from fagl_bench.render import print_study, print_study_plan
 
-    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device)
+    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return

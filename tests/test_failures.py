@@ -19,6 +19,7 @@ from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.run import run_benchmark
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.cli import app
+from fagl_bench.errors import FaglError
 
 from .test_cli import assert_one_line_error
 
@@ -48,14 +49,41 @@ def test_two_writers_of_one_run_leave_the_planned_rows_and_one_lock_message(tmp_
     assert not pid_file.exists()
 
 
-def test_the_lock_of_a_dead_writer_is_taken_over(tmp_path):
+def test_the_lock_of_a_writer_killed_while_holding_it_is_taken_over(tmp_path):
     config = EvalConfig("random", "single", attempts=2)
-    folder = ResultStore.open(tmp_path).run_dir(config.run_id)
-    folder.mkdir(parents=True)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    (folder / ".lock").write_text("")
-    (folder / ".lock.pid").write_text(dead.stdout)
+    store = ResultStore.open(tmp_path)
+    holder = (
+        "import sys, time\nfrom fagl_bench.bench.store import ResultStore\n"
+        f"with ResultStore.open({str(tmp_path)!r}).lock({config.run_id!r}):\n"
+        "    print('held', flush=True); time.sleep(600)\n"
+    )
+    child = subprocess.Popen([sys.executable, "-c", holder], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "held"
+    with pytest.raises(FaglError, match=f"being written by process {child.pid}"):
+        run_benchmark(config, tmp_path)
+    child.kill()  # no chance to release it or to remove its PID file
+    child.wait()
+    assert (store.run_dir(config.run_id) / ".lock.pid").exists()
     assert len(run_benchmark(config, tmp_path).rows) == 2
+
+
+def test_a_damaged_file_error_survives_the_trip_back_from_a_worker(tmp_path):
+    import pickle
+
+    from fagl_bench.bench.store import DamagedFile
+
+    error = pickle.loads(pickle.dumps(DamagedFile(tmp_path / "log.parquet", "truncated", "delete it")))
+    assert str(error) == f"{tmp_path / 'log.parquet'} is damaged (truncated); delete it"
+
+
+def test_a_checkpoint_of_another_version_is_refused(tmp_path):
+    from fagl_bench.bench.profiles import TrainConfig
+    from fagl_bench.bench.train import final_checkpoint, load_trained
+
+    config = TrainConfig("aspn", "smoke", stage="blocks", grasps=2)
+    config.build().save(final_checkpoint(tmp_path, config), {"train_config": __import__("dataclasses").asdict(config)})
+    with pytest.raises(FaglError, match="written by fagl-bench before 0.3.0"):
+        load_trained(tmp_path, config)
 
 
 def test_a_truncated_rows_file_is_one_line_in_run_and_left_out_of_the_table(tmp_path):

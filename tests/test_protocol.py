@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from fagl_bench import __version__
 from fagl_bench.bench.episode import PROTOCOL, Episode, Protocol
 from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, evaluate
 from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
@@ -133,6 +134,7 @@ def _stored_untrained_fagl(results, delta: float = 1.0) -> TrainConfig:
     config = TrainConfig("fagl", "smoke", delta=delta)
     method = config.build()
     meta = {"train_config": asdict(config), "grasps_done": config.budget, "budget": config.budget}
+    meta["version"] = __version__
     method.save(final_checkpoint(results, config), meta)
     return config
 
@@ -168,3 +170,23 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
     for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
         attempt = make_attempt(bool(row.g), deg_union=row.deg_union, deg_hw=row.deg_hw)
         assert row.feedback == base.label(attempt).feedback
+
+
+def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():
+    import time as clock
+    from concurrent.futures import ThreadPoolExecutor
+
+    from fagl_bench.bench.workers import in_order
+
+    started = []
+    with ThreadPoolExecutor(3) as pool:
+
+        def submit(i):
+            if i >= 8:
+                return None
+            started.append(i)
+            return pool.submit(lambda: clock.sleep(0.02 * (8 - i)) or i)  # later calls finish first
+
+        results = in_order(submit, in_flight=3, ahead=4)
+        assert next(results) == 0 and len(started) <= 4  # never more than `ahead` not yet taken back
+        assert list(results) == list(range(1, 8))

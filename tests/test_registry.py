@@ -82,6 +82,7 @@ def test_a_method_registered_in_one_line_trains_evaluates_and_is_listed(register
     assert len(log) == train_config.budget and set(log["stage"]) == {"blocks", "seen"}
     trained = load_trained(tmp_path, train_config)
     assert trained.config.epsilon_decay == EPSILON_DECAY["smoke"]  # its entry says it explores on schedule
+    assert TrainConfig("tallest", "quick").build().config.epsilon_decay == EPSILON_DECAY["quick"] != 0.9998
     assert trained.grasps_seen == train_config.budget and np.abs(trained.value).sum() > 0
     assert rows["g"].mean() == result.gsr
     listed = CliRunner().invoke(app, ["methods"])

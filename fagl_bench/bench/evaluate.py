@@ -70,7 +70,7 @@ class EvalConfig:
 
     @property
     def run_id(self) -> str:
-        objects = Path(self.objects).name if "/" in self.objects else self.objects
+        objects = Path(self.objects).name if "/" in self.objects else self.objects  # as tables name a set
         return f"{self.label}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
 
     @property
@@ -218,7 +218,9 @@ def scene_seeds(scenario, seed_set: int):
         extra += 1
 
 
-def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool, scenes_done: list[int] = ()) -> dict:
+def manifest(
+    config: EvalConfig, wall_s: float, rows: int, complete: bool, scenes_done: list[int] = (), device: str = "cpu"
+) -> dict:
     from importlib.metadata import version
 
     return {
@@ -230,12 +232,14 @@ def manifest(config: EvalConfig, wall_s: float, rows: int, complete: bool, scene
         "complete": complete,
         "scenes_done": list(scenes_done),
         "wall_s": round(wall_s, 3),
+        "device": device,  # where a learned method's networks ran (not part of the run's identity)
         "physics": DEFAULT_WORLD.physics.as_dict(),
         "protocol": asdict(PROTOCOL),
         "feedback": asdict(config.labels),
         "versions": {
             "python": sys.version.split()[0],
             "pybullet": version("pybullet"),
+            "torch": version("torch"),
             "numpy": version("numpy"),
             "platform": platform.platform(),
         },

@@ -34,7 +34,8 @@ class EventLog:
         if tensorboard_available():
             from torch.utils.tensorboard import SummaryWriter
 
-            self.writer = SummaryWriter(log_dir=str(folder), purge_step=resumed_from or None)
+            # grasp `resumed_from` is in the checkpoint's log already; everything after it is logged anew
+            self.writer = SummaryWriter(log_dir=str(folder), purge_step=resumed_from + 1)
         self.recent: deque[dict] = deque(maxlen=WINDOW)
         self.greedy: deque[bool] = deque(maxlen=WINDOW)
         self.start, self.first = time.perf_counter(), resumed_from

@@ -100,7 +100,7 @@ def _ray_scenes(
 ) -> Iterator[tuple[int, list[dict]]]:
     ray = connect_ray(address)
 
-    @ray.remote(num_cpus=1, num_gpus=1 if device == "cuda" else 0)
+    @ray.remote(num_cpus=1, num_gpus=1 / workers if device == "cuda" else 0)  # the actors share a GPU
     class SceneWorker:
         def __init__(self, config: dict, results: str, threads: int):
             self.runner = _build_runner(config, results, threads, device)

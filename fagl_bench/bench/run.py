@@ -13,7 +13,7 @@ import pandas as pd
 from fagl_bench import __version__
 from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.workers import check_workers
+from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import method_spec
@@ -38,12 +38,14 @@ class RunResult:
         return aadg(self.rows["g"], self.rows["adg"])
 
 
-def check_run(config: EvalConfig, results: Path, workers: int = 1) -> None:
-    """Refuse bad input before anything is trained, drawn or written."""
+def check_run(config: EvalConfig, results: Path, workers: int = 1, ray_address: str | None = None) -> None:
+    """Refuse bad input (and an unreachable Ray cluster) before anything is trained, drawn or written."""
     config.validate()
     load_object_set(config.objects, fit_gripper=config.fit_gripper)
     check_workers(workers)
     ResultStore.open(results)
+    if ray_address:
+        connect_ray(ray_address)
 
 
 def run_benchmark(
@@ -65,14 +67,14 @@ def run_benchmark(
     so is a run another process is writing (unless `wait`: then this one waits for it). A learned
     method's networks run on `device` (an execution setting: it is not part of the run).
     """
-    check_run(config, results, workers)
+    check_run(config, results, workers, ray_address)
     device = resolve_device(device)
     store = ResultStore.open(results)
     with store.lock(config.run_id, wait):
-        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device)
+        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait)
 
 
-def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device) -> RunResult:
+def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait) -> RunResult:
     results, run_id = store.root, config.run_id
     previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
@@ -98,12 +100,12 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
             collectors = 1 if ray_address else method_spec(config.method).training_workers(workers)
-            train(train_config, results, on_grasp=on_train_grasp, workers=collectors, device=device)
+            train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=wait, device=device)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config, device)
     scenes_done = sorted({int(r["scene_seed"]) for r in done})
     store.write_rows(run_id, done)
-    store.write_manifest(run_id, manifest(config, 0.0, len(done), complete=False, scenes_done=scenes_done))
+    store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device))
     rows: list[dict] = list(done)
 
     def keep(row: dict) -> None:
@@ -115,7 +117,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
     def scene_finished(scene_seed: int, _rows: list[dict]) -> None:
         scenes_done.append(scene_seed)
         wall = time.perf_counter() - start
-        store.write_manifest(run_id, manifest(config, wall, len(rows), complete=False, scenes_done=scenes_done))
+        store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, device))
 
     if workers == 1 and not ray_address:
         evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done)
@@ -124,7 +126,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
 
         evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device)
     wall = time.perf_counter() - start
-    store.write_manifest(run_id, manifest(config, wall, len(rows), complete=True, scenes_done=scenes_done))
+    store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, device))
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
 
 

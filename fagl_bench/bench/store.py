@@ -43,7 +43,10 @@ class DamagedFile(ResultsError):
 
     def __init__(self, path: Path, reason: str, remedy: str = "run again with --force to replace the run"):
         super().__init__(f"{path} is damaged ({reason}); {remedy}")
-        self.path, self.reason = path, reason
+        self.path, self.reason, self.remedy = path, reason, remedy
+
+    def __reduce__(self):  # raised in a worker process, it must come back whole
+        return type(self), (self.path, self.reason, self.remedy)
 
 
 class RunLocked(ResultsError):
@@ -106,7 +109,9 @@ class ResultStore:
         if marker.exists():
             try:
                 data = json.loads(marker.read_text())
-            except json.JSONDecodeError:
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+                data = None
+            if not isinstance(data, dict):
                 raise ResultsError(f"{marker} is corrupt; this folder is not a fagl-bench results folder") from None
             if data.get("suite") != "fagl-bench":
                 raise ResultsError(f"{root} was written by '{data.get('suite')}', not fagl-bench")

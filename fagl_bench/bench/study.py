@@ -29,7 +29,7 @@ from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.profiles import TrainConfig, check_net, check_profile
 from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
-from fagl_bench.bench.workers import check_workers
+from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import REGISTRY, method_spec
@@ -76,6 +76,7 @@ def plan(
     workers: int = 1,
     methods: list[str] | None = None,
     device: str = "cpu",
+    ray_address: str | None = None,
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given), in the order they run; bad settings
     (and a results folder that is not ours) are refused first."""
@@ -83,6 +84,8 @@ def plan(
     check_net(net)
     check_workers(workers)
     resolve_device(device)
+    if ray_address:
+        connect_ray(ray_address)
     if seeds < 1 or attempts < 1:
         raise FaglError("--seeds and --attempts must be at least 1")
     for name in methods or ():
@@ -121,7 +124,8 @@ def job_progress(job: Job, results: Path) -> float:
         return 1.0
     if job.kind == "train":
         log = checkpoint_dir(results, job.config) / "log.parquet"
-        return min(len(read_parquet(log)) / job.config.budget, 1.0) if log.exists() else 0.0
+        remedy = f"delete {log.parent} to train it again"
+        return min(len(read_parquet(log, remedy)) / job.config.budget, 1.0) if log.exists() else 0.0
     manifest = ResultStore.open(results).manifest(job.config.run_id) or {}
     return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
 
@@ -206,7 +210,8 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
     trainings = sorted(trainings, key=left, reverse=True)
     estimated = sum(left(j) for j in trainings)
     if report:
-        report(f"training {len(trainings)} runs, {workers} at a time", remaining_s(jobs, results, 1.0, workers))
+        at_a_time = "as Ray tasks" if ray_address else f"{workers} at a time"
+        report(f"training {len(trainings)} runs, {at_a_time}", remaining_s(jobs, results, 1.0, workers))
     t0 = time.perf_counter()
     pool = TaskPool(workers, ray_address, num_gpus=1 if device == "cuda" else 0)
     try:

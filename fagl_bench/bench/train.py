@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from fagl_bench import __version__
 from fagl_bench.bench.collect import Collectors
 from fagl_bench.bench.episode import PROTOCOL, Episode
 from fagl_bench.bench.events import EventLog
@@ -253,6 +254,7 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
         "budget": config.budget,
         "threads": torch.get_num_threads(),
         "device": method.device,
+        "version": __version__,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = log_path.with_name(log_path.name + ".tmp")
@@ -262,6 +264,11 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
 
 
 def _check_meta(meta: dict, config: TrainConfig) -> None:
+    if meta.get("version") != __version__:  # the world or the learner changed: its rows would not be ours
+        raise FaglError(
+            f"the checkpoint of {config.run_id} was written by fagl-bench {meta.get('version', 'before 0.3.0')} "
+            f"(this is {__version__}); delete checkpoints/{config.run_id} in the results folder to train it again"
+        )
     stored = meta.get("train_config", {})
     for key in ("method", "profile", "delta", "net", "seed", "stage", "grasps"):
         if stored.get(key) != getattr(config, key):

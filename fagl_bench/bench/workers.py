@@ -81,16 +81,21 @@ def connect_ray(address: str):
     except ImportError:
         raise FaglError("--ray needs Ray: pip install 'fagl-bench[ray]'") from None
     if not ray.is_initialized():
-        ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
+        try:
+            ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise FaglError(f"--ray {address}: {reason}") from None
     return ray
 
 
 def in_order(submit: Callable[[int], Future | None], in_flight: int, ahead: int) -> Iterator:
     """The results of calls 0, 1, 2, ... in that order, however they finish.
 
-    `submit(i)` starts call i and returns its future, or None when call i is not needed yet (it
-    is asked again later); at most `in_flight` started calls are unfinished and at most `ahead`
-    are not yet taken back. Closing the iterator cancels the calls not yet taken back.
+    `submit(i)` starts call i and returns its future, or None when call i is not wanted now (it
+    is asked again after the next result; with nothing left running, that ends the results). At
+    most `in_flight` started calls are unfinished and at most `ahead` are not yet taken back.
+    Closing the iterator cancels the calls not yet taken back.
     """
     pending: dict[int, Future] = {}
     head = next_call = 0
@@ -102,8 +107,8 @@ def in_order(submit: Callable[[int], Future | None], in_flight: int, ahead: int)
                     break
                 pending[next_call] = future
                 next_call += 1
-            if head not in pending:
-                raise RuntimeError("in_order: nothing was submitted and nothing is pending")
+            if head not in pending:  # nothing is wanted now and nothing is running: done
+                return
             if not pending[head].done():
                 wait([f for f in pending.values() if not f.done()], return_when=FIRST_COMPLETED)
                 continue
