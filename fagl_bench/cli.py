@@ -12,20 +12,8 @@ from typing import Annotated, Optional
 import typer
 
 from fagl_bench import __version__
+from fagl_bench import options as opt
 from fagl_bench.errors import FaglError
-from fagl_bench.options import (
-    DeltaOption,
-    DeviceOption,
-    FitOption,
-    NetOption,
-    ObjectsOption,
-    ProfileOption,
-    RayOption,
-    ResultsOption,
-    SeedsOption,
-    WaitOption,
-    WorkersOption,
-)
 from fagl_bench.render import console, err_console, one_line_warnings
 
 app = typer.Typer(
@@ -74,9 +62,9 @@ def main(
 
 @command
 def objects(
-    objects: ObjectsOption = "seen",
+    objects: opt.ObjectsOption = "seen",
     as_json: Annotated[bool, typer.Option("--json", help="Print a JSON list instead of a table.")] = False,
-    fit_gripper: FitOption = False,
+    fit_gripper: opt.FitOption = False,
 ) -> None:
     """List the kinds of an object set with their size and mass."""
     from fagl_bench.render import object_table
@@ -93,10 +81,10 @@ def objects(
 @command
 def scenes(
     scenario: Annotated[str, typer.Option(help="single, scattered or cluttered.")] = "cluttered",
-    objects: ObjectsOption = "seen",
+    objects: opt.ObjectsOption = "seen",
     seed: Annotated[int, typer.Option(help="Scene seed; the committed evaluation scenes use seeds from 1000000.")] = 0,
     out: Annotated[Path, typer.Option(help="Folder for color.png, depth.png and scene.json.")] = Path("results/scenes"),
-    fit_gripper: FitOption = False,
+    fit_gripper: opt.FitOption = False,
     preview: Annotated[bool, typer.Option(help="Draw the color heightmap in a color terminal.")] = True,
 ) -> None:
     """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
@@ -119,21 +107,22 @@ def methods() -> None:
 def run(
     method: Annotated[str, typer.Option(help="Method name (see `fagl-bench methods`).")] = "random",
     scenario: Annotated[str, typer.Option(help="single, scattered or cluttered.")] = "single",
-    objects: ObjectsOption = "seen",
+    objects: opt.ObjectsOption = "seen",
     attempts: Annotated[int, typer.Option(help="Attempts M to count (the paper: 30).")] = 30,
     seed: Annotated[int, typer.Option(help="Evaluation seed set (0: the committed scenes) and method seed.")] = 0,
-    results: ResultsOption = Path("results"),
+    results: opt.ResultsOption = Path("results"),
     deg_norm: Annotated[str, typer.Option(help="DEG normalization driving ADG: union or hw.")] = "union",
     force: Annotated[bool, typer.Option(help="Run again even if this run is already stored.")] = False,
-    fit_gripper: FitOption = False,
-    net: NetOption = "lite",
-    profile: ProfileOption = "quick",
-    delta: DeltaOption = 1.0,
-    workers: WorkersOption = 1,
-    ray: RayOption = None,
-    seeds: SeedsOption = 1,
-    wait: WaitOption = False,
-    device: DeviceOption = "auto",
+    fit_gripper: opt.FitOption = False,
+    net: opt.NetOption = "lite",
+    profile: opt.ProfileOption = "quick",
+    delta: opt.DeltaOption = 1.0,
+    explore: opt.ExploreOption = "parts",
+    workers: opt.WorkersOption = 1,
+    ray: opt.RayOption = None,
+    seeds: opt.SeedsOption = 1,
+    wait: opt.WaitOption = False,
+    device: opt.DeviceOption = "auto",
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
@@ -144,7 +133,7 @@ def run(
 
     if seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
+    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta, explore=explore)
     for k in range(seed, seed + seeds):
         config = EvalConfig(method, scenario, objects, attempts, k, **options)
         _run(config, results, force, workers, ray, wait, device)
@@ -152,7 +141,7 @@ def run(
 
 @command
 def demo(
-    results: ResultsOption = Path("results"),
+    results: opt.ResultsOption = Path("results"),
     attempts: Annotated[int, typer.Option(help="Attempts per method and scenario.")] = 30,
 ) -> None:
     """The embedded default profile: the reference methods on every scenario, then Table I."""
@@ -178,7 +167,7 @@ def _run(config, results: Path, force=False, workers=1, ray: str | None = None, 
 
 @command
 def table(
-    results: ResultsOption = Path("results"),
+    results: opt.ResultsOption = Path("results"),
     objects: Annotated[
         str, typer.Option(help="Object set of the table: seen (Table I) or unseen (Table II).")
     ] = "seen",
@@ -219,14 +208,14 @@ def ablate(
         list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
     ],
     scenario: Annotated[list[str], typer.Option(help="Scenarios (default: all three).")] = [],  # noqa: B006
-    objects: ObjectsOption = "seen",
+    objects: opt.ObjectsOption = "seen",
     attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
     seed: Annotated[int, typer.Option(help="First seed.")] = 0,
-    seeds: SeedsOption = 1,
-    net: NetOption = "lite",
-    profile: ProfileOption = "quick",
-    results: ResultsOption = Path("results"),
-    workers: WorkersOption = 1,
+    seeds: opt.SeedsOption = 1,
+    net: opt.NetOption = "lite",
+    profile: opt.ProfileOption = "quick",
+    results: opt.ResultsOption = Path("results"),
+    workers: opt.WorkersOption = 1,
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C."""
@@ -245,14 +234,15 @@ def ablate(
 
 @command
 def reproduce(
-    profile: ProfileOption = "quick",
-    seeds: SeedsOption = 1,
+    profile: opt.ProfileOption = "quick",
+    seeds: opt.SeedsOption = 1,
     attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
-    net: NetOption = "lite",
-    results: ResultsOption = Path("results"),
-    workers: WorkersOption = 1,
-    ray: RayOption = None,
-    device: DeviceOption = "auto",
+    net: opt.NetOption = "lite",
+    results: opt.ResultsOption = Path("results"),
+    workers: opt.WorkersOption = 1,
+    ray: opt.RayOption = None,
+    device: opt.DeviceOption = "auto",
+    explore: opt.ExploreOption = "parts",
     method: Annotated[list[str], typer.Option(help="Only these methods (repeat; default: all).")] = [],  # noqa: B006
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
@@ -261,7 +251,7 @@ def reproduce(
     from fagl_bench.bench import study
     from fagl_bench.render import print_study, print_study_plan
 
-    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray)
+    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray, explore)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
@@ -277,14 +267,15 @@ def reproduce(
 @command
 def plot(
     kind: Annotated[str, typer.Option(help="bars, fig5, deg, curves or all.")] = "all",
-    objects: ObjectsOption = "seen",
+    objects: opt.ObjectsOption = "seen",
     method: Annotated[str, typer.Option(help="fig5: the method whose grasp is drawn.")] = "fagl",
     scenario: Annotated[str, typer.Option(help="fig5: the scenario of the scene.")] = "cluttered",
     scene: Annotated[int, typer.Option(help="fig5: which fixed evaluation scene (0 = the first).")] = 0,
-    net: NetOption = "lite",
-    profile: ProfileOption = "quick",
-    delta: DeltaOption = 1.0,
-    results: ResultsOption = Path("results"),
+    net: opt.NetOption = "lite",
+    profile: opt.ProfileOption = "quick",
+    delta: opt.DeltaOption = 1.0,
+    explore: opt.ExploreOption = "parts",
+    results: opt.ResultsOption = Path("results"),
     out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("results/figures"),
 ) -> None:
     """Figures from the stored rows and logs (and, for fig5, one grasp executed for the picture)."""
@@ -292,7 +283,7 @@ def plot(
     from fagl_bench.bench.plots import make_plots
     from fagl_bench.render import print_figures
 
-    fig5 = EvalConfig(method, scenario, objects, 1, profile=profile, net=net, delta=delta)
+    fig5 = EvalConfig(method, scenario, objects, 1, profile=profile, net=net, delta=delta, explore=explore)
     print_figures(make_plots(kind, results, out, objects, fig5, scene))
 
 
@@ -301,24 +292,25 @@ def train(
     method: Annotated[str, typer.Option(help="A learned method (see `fagl-bench methods`).")] = "fagl",
     stage: Annotated[Optional[str], typer.Option(help="Train only this stage: blocks or seen.")] = None,  # noqa: UP045
     grasps: Annotated[Optional[int], typer.Option(help="Override the budget (per stage).")] = None,  # noqa: UP045
-    delta: DeltaOption = 1.0,
-    net: NetOption = "lite",
-    profile: ProfileOption = "quick",
+    delta: opt.DeltaOption = 1.0,
+    explore: opt.ExploreOption = "parts",
+    net: opt.NetOption = "lite",
+    profile: opt.ProfileOption = "quick",
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
-    results: ResultsOption = Path("results"),
+    results: opt.ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
     workers: Annotated[
         int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
     ] = 1,
-    wait: WaitOption = False,
-    device: DeviceOption = "auto",
+    wait: opt.WaitOption = False,
+    device: opt.DeviceOption = "auto",
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
     from fagl_bench.bench.profiles import TrainConfig
     from fagl_bench.bench.train import train as run_training
     from fagl_bench.render import print_training, train_progress
 
-    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every)
+    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore)
     config.validate()  # before the bar is drawn (the results folder is checked as training starts)
     try:
         with train_progress(config) as advance:
@@ -332,9 +324,9 @@ def train(
 @command
 def latency(
     method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
-    net: NetOption = "lite",
+    net: opt.NetOption = "lite",
     calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
-    device: DeviceOption = "auto",
+    device: opt.DeviceOption = "auto",
 ) -> None:
     """Median and p90 milliseconds per decision (observation in, grasp out)."""
     from fagl_bench.bench.latency import measure_latency

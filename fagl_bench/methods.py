@@ -131,7 +131,7 @@ class MethodSpec:
     feedback: str  # what its samples are labelled with
     config: str | None = None  # "module:Class" of its hyperparameters; None: it does not learn
     tolerance: bool = False  # its labels follow a destruction tolerance C x delta (train --delta)
-    explores: bool = False  # epsilon-greedy training grasps that follow the profile's schedule
+    explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and explore_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
 
@@ -139,8 +139,11 @@ class MethodSpec:
     def learned(self) -> bool:
         return self.config is not None
 
-    def make_config(self, net: str = "lite", delta: float = 1.0, epsilon_decay: float | None = None):
-        """Its hyperparameters for a net, a tolerance scale and an exploration schedule."""
+    def make_config(
+        self, net: str = "lite", delta: float = 1.0, epsilon_decay: float | None = None, explore: str | None = None
+    ):
+        """Its hyperparameters for a net, a tolerance scale, an exploration schedule and where its
+        exploration grasps land ('parts': uniform over the cells that show a part; 'workspace')."""
         if self.config is None:
             raise FaglError(f"'{self.name}' does not learn; it has no training options")
         options: dict = {"net": net}
@@ -148,6 +151,8 @@ class MethodSpec:
             options["delta"] = delta
         if self.explores and epsilon_decay is not None:
             options["epsilon_decay"] = epsilon_decay
+        if self.explores and explore is not None:
+            options["explore_on_parts"] = explore == "parts"
         return _load(self.config)(**options)
 
     def make(

@@ -27,6 +27,10 @@ RayOption = Annotated[
 DeviceOption = Annotated[
     str, typer.Option(help="Where the networks run: auto (CUDA when there is a GPU), cpu or cuda.")
 ]
+ExploreOption = Annotated[
+    str,
+    typer.Option(help="Where exploration grasps land: parts (uniform over part cells) or workspace (the paper)."),
+]
 WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
 ]

@@ -190,3 +190,33 @@ def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():
         results = in_order(submit, in_flight=3, ahead=4)
         assert next(results) == 0 and len(started) <= 4  # never more than `ahead` not yet taken back
         assert list(results) == list(range(1, 8))
+
+
+@pytest.mark.parametrize("name", ["fagl", "vgl", "ain", "aspn"])
+def test_exploration_grasps_land_on_part_cells_for_every_method_that_explores(name):
+    from dataclasses import replace
+
+    color = np.full((224, 224, 3), 30, np.uint8)
+    depth = np.zeros((224, 224), np.float32)
+    color[60:80, 140:170], depth[60:80, 140:170] = 160, 0.02  # one part: 1.2 % of the workspace
+    obs = Observation(color, depth)
+    for explore, on_part_share in (("parts", 1.0), ("workspace", 0.2)):
+        method = TrainConfig(name, "smoke", explore=explore).build()
+        method.config = replace(method.config, epsilon_start=1.0, epsilon_min=1.0)  # every grasp explores
+        pixels = [method.act(obs, explore=True).pixel for _ in range(30)]
+        share = np.mean([depth[r, c] > 0 for r, c, _ in pixels])
+        assert share == 1.0 if explore == "parts" else share < on_part_share, (name, explore, share)
+
+
+def test_the_exploration_mode_enters_run_ids_and_stays_out_of_methods_that_do_not_explore(tmp_path):
+    parts, workspace = TrainConfig("aspn", "smoke"), TrainConfig("aspn", "smoke", explore="workspace")
+    assert parts.run_id != workspace.run_id and "__workspace__" in workspace.run_id
+    assert EvalConfig("aspn", "single", explore="workspace").label == "aspn-lite-quick-d1-workspace"
+    assert EvalConfig("aspn", "single").label == "aspn-lite-quick-d1"
+    assert "explore" not in TrainConfig("fcgqcnn").run_id and "parts" not in TrainConfig("fcgqcnn").run_id
+    with pytest.raises(FaglError, match="'fcgqcnn' samples its own training grasps"):
+        TrainConfig("fcgqcnn", explore="workspace").validate()
+    with pytest.raises(FaglError, match="unknown --explore 'table'"):
+        EvalConfig("fagl", "single", explore="table").validate()
+    manifest = run_benchmark(EvalConfig("random", "single", attempts=1), tmp_path).folder / "manifest.json"
+    assert '"explore": "parts"' in manifest.read_text()

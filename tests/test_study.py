@@ -23,7 +23,8 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
     # a training precedes the evaluations of its checkpoint
     order = [j.name for j in jobs]
-    assert order.index("vgl__quick__lite__delta1__seed0") < order.index("vgl-lite-quick-d1__single__seen__seed0__union")
+    training, evaluation = "vgl__quick__lite__delta1__parts__seed0", "vgl-lite-quick-d1__single__seen__seed0__union"
+    assert order.index(training) < order.index(evaluation)
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from fagl_bench import __version__
 from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.profiles import TrainConfig, check_explore
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import Method, method_spec
@@ -46,6 +46,7 @@ class EvalConfig:
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
     delta: float = 1.0  # learned methods: the tolerance scale they were trained with
+    explore: str = "parts"  # learned methods that explore: where their exploration grasps landed
 
     def validate(self) -> None:
         method_spec(self.method)
@@ -56,6 +57,7 @@ class EvalConfig:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.deg_norm not in DEG_NORMS:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
+        check_explore(self.explore, self.method if self.learned else None)
 
     @property
     def learned(self) -> bool:
@@ -66,7 +68,8 @@ class EvalConfig:
         """The method as it appears in tables: learned ones carry their net, profile and delta."""
         if not self.learned:
             return self.method
-        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}"
+        workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}"
 
     @property
     def run_id(self) -> str:
@@ -79,7 +82,8 @@ class EvalConfig:
         return FeedbackConfig(deg_norm=self.deg_norm)
 
     def train_config(self) -> TrainConfig:
-        return TrainConfig(self.method, self.profile, delta=self.delta, net=self.net, seed=self.seed)
+        c = self
+        return TrainConfig(c.method, c.profile, delta=c.delta, net=c.net, seed=c.seed, explore=c.explore)
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:

@@ -33,6 +33,9 @@ PROFILES: dict[str, tuple[Stage, ...]] = {
     "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
 }
 STAGES = ("blocks", "seen")
+# Where the exploration grasps of the methods that explore land (docs/design.md 7.7): uniform over
+# the cells that show a part (the default), or over the whole workspace (the paper's wording).
+EXPLORE = ("parts", "workspace")
 # The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
 # paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
 # instead of spending half of it on random grasps (docs/design.md 7.6).
@@ -54,6 +57,13 @@ def check_net(net: str) -> None:
         raise FaglError(f"unknown --net '{net}': choose {' or '.join(NETS)}")
 
 
+def check_explore(explore: str, method: str | None = None) -> None:
+    if explore not in EXPLORE:
+        raise FaglError(f"unknown --explore '{explore}': choose {' or '.join(EXPLORE)}")
+    if method is not None and explore != "parts" and not method_spec(method).explores:
+        raise FaglError(f"'{method}' samples its own training grasps (it does not explore); --explore does not apply")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     method: str = "fagl"
@@ -64,6 +74,7 @@ class TrainConfig:
     net: str = "lite"
     seed: int = 0
     checkpoint_every: int = 50
+    explore: str = "parts"
 
     def validate(self) -> None:
         spec = method_spec(self.method)
@@ -79,6 +90,7 @@ class TrainConfig:
         if self.delta != 1.0 and not spec.tolerance:
             raise FaglError(f"--delta scales a destruction tolerance; '{self.method}' has none")
         check_net(self.net)
+        check_explore(self.explore, self.method)
         if self.seed < 0:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.checkpoint_every < 1:
@@ -101,11 +113,13 @@ class TrainConfig:
     def run_id(self) -> str:
         stage = f"_{self.stage}" if self.stage else ""
         grasps = f"_{self.grasps}" if self.grasps else ""
-        return f"{self.method}__{self.profile}{stage}{grasps}__{self.net}__delta{self.delta:g}__seed{self.seed}"
+        explore = f"__{self.explore}" if method_spec(self.method).explores else ""
+        budget = f"{self.profile}{stage}{grasps}"
+        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):
         """The method as this run trains it: its config for the net, delta and profile; its
         networks on `device` (an execution setting, like the thread count: not part of the run)."""
         spec = method_spec(self.method)
-        config = spec.make_config(self.net, self.delta, EPSILON_DECAY[self.profile])
+        config = spec.make_config(self.net, self.delta, EPSILON_DECAY[self.profile], self.explore)
         return spec.make(self.seed, config, world, device)

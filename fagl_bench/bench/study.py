@@ -26,7 +26,7 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig, check_net, check_profile
+from fagl_bench.bench.profiles import TrainConfig, check_explore, check_net, check_profile
 from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
 from fagl_bench.bench.workers import check_workers, connect_ray
@@ -77,12 +77,14 @@ def plan(
     methods: list[str] | None = None,
     device: str = "cpu",
     ray_address: str | None = None,
+    explore: str = "parts",
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given), in the order they run; bad settings
     (and a results folder that is not ours) are refused first."""
     check_profile(profile)
     check_net(net)
     check_workers(workers)
+    check_explore(explore)
     resolve_device(device)
     if ray_address:
         connect_ray(ray_address)
@@ -98,15 +100,15 @@ def plan(
             if methods and name not in methods:
                 continue
             deltas = (1.0, *ABLATION_DELTAS) if name == "fagl" else (1.0,)
+            where = explore if spec.explores else "parts"
             for delta in deltas:
                 if spec.learned:
-                    jobs.append(Job("train", TrainConfig(name, profile, delta=delta, net=net, seed=seed)))
+                    config = TrainConfig(name, profile, delta=delta, net=net, seed=seed, explore=where)
+                    jobs.append(Job("train", config))
                 for objects in OBJECT_SETS if delta == 1.0 else ("seen",):
                     for scenario in SCENARIOS:
-                        config = EvalConfig(
-                            name, scenario, objects, attempts, seed, profile=profile, net=net, delta=delta
-                        )
-                        jobs.append(Job("evaluate", config))
+                        options = dict(profile=profile, net=net, delta=delta, explore=where)
+                        jobs.append(Job("evaluate", EvalConfig(name, scenario, objects, attempts, seed, **options)))
     return jobs
 
 
