@@ -220,3 +220,15 @@ def test_the_exploration_mode_enters_run_ids_and_stays_out_of_methods_that_do_no
         EvalConfig("fagl", "single", explore="table").validate()
     manifest = run_benchmark(EvalConfig("random", "single", attempts=1), tmp_path).folder / "manifest.json"
     assert '"explore": "parts"' in manifest.read_text()
+
+
+def test_greedy_training_grasps_skip_failed_cells_only_when_asked():
+    from dataclasses import replace
+
+    rng = np.random.default_rng(1)
+    obs = Observation(rng.integers(0, 255, (224, 224, 3), dtype=np.uint8), np.zeros((224, 224), np.float32))
+    for memory in (False, True):
+        config = replace(FaglConfig(), epsilon_start=0.0, epsilon_min=0.0, retry_memory_in_training=memory)
+        method = FaglMethod(MethodContext(seed=3), config)
+        first, second = method.act(obs, explore=True), method.act(obs, explore=True)
+        assert (first.pixel != second.pixel) == memory

@@ -63,12 +63,15 @@ class AffordanceAgent:
             angle = int(self.rng.integers(self.n_angles))
         else:
             q = self.affordance(obs)
-            if not explore:  # evaluation: do not repeat a grasp that just failed on this scene
+            # evaluation (and, if asked, greedy training grasps): do not repeat a grasp that just
+            # failed on a visibly unchanged scene
+            remember = not explore or getattr(self.config, "retry_memory_in_training", False)
+            if remember:
                 self.memory.see(obs)
                 if self.memory.tried:
                     q[:, self.memory.blocked(q.shape[1:])] = -np.inf
             angle, row, col = (int(i) for i in np.unravel_index(int(np.argmax(q)), q.shape))
-            if not explore:
+            if remember:
                 self.memory.remember(row, col)
         return self.context.grasp_at(obs, row, col, angle, self.n_angles)
 
