@@ -126,7 +126,7 @@ def run(
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
-    A learned method is evaluated from its checkpoint for (net, profile, delta, seed), trained
+    A learned method is evaluated from its checkpoint for (net, profile, delta, explore, seed), trained
     first if there is none. An interrupted run resumes after the last scene it finished.
     """
     from fagl_bench.bench.evaluate import EvalConfig
