@@ -3,7 +3,7 @@
 Only the networks move; the simulator, the replay buffers and the random streams stay on the
 host, so a method's grasps on the CPU and on a GPU differ only by floating-point sums. Autocast
 runs in bf16 on the device's type; host batches go to a GPU through pinned memory.
-Checkpoints are written from and loaded onto either (`torch.load(map_location="cpu")`, then
+Checkpoints are written from and loaded onto either (read onto the CPU with weights_only=True, then
 copied into the model wherever it lives).
 """
 
