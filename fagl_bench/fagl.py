@@ -41,8 +41,7 @@ class FaglMethod(DqnAgent):
     def __init__(self, context: MethodContext, config: FaglConfig | None = None):
         config = config or FaglConfig()
         super().__init__(context, config)
-        self.feedback = config.feedback
-        self.c = self.feedback.c
+        self.feedback = config.feedback  # its own C x delta (Eq. 8, 9)
 
     @staticmethod
     def build_net(config) -> torch.nn.Module:
