@@ -14,6 +14,7 @@ import typer
 from fagl_bench import __version__
 from fagl_bench import options as opt
 from fagl_bench.errors import FaglError
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.render import console, err_console, one_line_warnings
 
 app = typer.Typer(
@@ -23,6 +24,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
+
 
 def one_line_errors(command: Callable) -> Callable:
     """A library error ends the command with one `error:` line and exit code 1; a skipped user
@@ -111,7 +113,7 @@ def run(
     attempts: Annotated[int, typer.Option(help="Attempts M to count (the paper: 30).")] = 30,
     seed: Annotated[int, typer.Option(help="Evaluation seed set (0: the committed scenes) and method seed.")] = 0,
     results: opt.ResultsOption = Path("results"),
-    deg_norm: Annotated[str, typer.Option(help="DEG normalization driving ADG: union or hw.")] = "union",
+    deg_norm: opt.DegNormOption = DEFAULT_DEG_NORM,
     force: Annotated[bool, typer.Option(help="Run again even if this run is already stored.")] = False,
     fit_gripper: opt.FitOption = False,
     net: opt.NetOption = "lite",
@@ -337,4 +339,5 @@ def latency(
         f"{what}: median {result.median_ms:.1f} ms, p90 {result.p90_ms:.1f} ms per decision "
         f"over {result.calls} calls, {result.threads} threads, {result.device}",
         highlight=False,
+        soft_wrap=True,  # one line, however narrow the terminal: scripts read it
     )

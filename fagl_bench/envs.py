@@ -12,6 +12,7 @@ from gymnasium import spaces
 from fagl_bench.bench.episode import PROTOCOL, Episode
 from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
 from fagl_bench.methods import N_ANGLES
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -43,7 +44,8 @@ class RestorativeGraspEnv(gym.Env):
     drawn from training seeds (below the test seeds) by ``self.np_random``.
 
     ## Info
-    ``g``, ``outcome``, ``deg_union``, ``deg_hw``, ``adg``, ``adg_hat`` of the last grasp.
+    ``g``, ``outcome``, DEG under every normalization (``deg_union``, ..., ``deg_local_tol``),
+    ``adg``, ``adg_hat`` of the last grasp.
 
     ## Version History
     * v0: first version.
@@ -56,7 +58,7 @@ class RestorativeGraspEnv(gym.Env):
         scenario: str = "single",
         objects: str = "blocks",
         delta: float = 1.0,
-        deg_norm: str = "union",
+        deg_norm: str = DEFAULT_DEG_NORM,
         render_mode: str | None = None,
     ):
         self.scenario = load_scenario(scenario)
@@ -97,8 +99,7 @@ class RestorativeGraspEnv(gym.Env):
         info = {
             "g": attempt.g,
             "outcome": attempt.outcome,
-            "deg_union": attempt.deg.union,
-            "deg_hw": attempt.deg.hw,
+            **attempt.deg.columns(),
             "adg": label.adg,
             "adg_hat": label.adg_hat,
         }

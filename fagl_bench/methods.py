@@ -100,7 +100,7 @@ class RetryMemory:
         from fagl_bench.quality import binarize, deg_from_binary
 
         mask = binarize(obs.color)
-        if self._mask is None or deg_from_binary(self._mask, mask).union > self.change:
+        if self._mask is None or deg_from_binary(self._mask, mask).value("union") > self.change:
             self.tried = []
         self._mask = mask
 

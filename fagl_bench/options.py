@@ -7,11 +7,16 @@ from typing import Annotated, Optional
 
 import typer
 
+from fagl_bench.norms import DEG_NORMS
+
 ObjectsOption = Annotated[
     str,
     typer.Option("--objects", "--set", help="Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."),
 ]
 FitOption = Annotated[bool, typer.Option("--fit-gripper", help="Scale user meshes so their longest side is 8 cm.")]
+DegNormOption = Annotated[
+    str, typer.Option(help="DEG normalization driving ADG: " + ", ".join(DEG_NORMS) + " (docs/design.md 7.18).")
+]
 ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
 NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
 ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]

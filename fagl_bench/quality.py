@@ -1,9 +1,11 @@
 """Grasp quality from images: DEG (Eq. 1), ADG (Eq. 2), discrete ADG (Eq. 8), feedback (Eq. 9).
 
 DEG compares Otsu binarizations of the color heightmaps before (I^-) and after (I^+) the
-restorative manipulation. Two normalizations are kept (docs/design.md 7.1): `hw` divides the
-changed pixels by H x W as Eq. 1 does; `union` divides them by the pixels that are foreground in
-either image, a scale-free value that is 0 when nothing moved and the default that drives feedback.
+restorative manipulation. Three normalizations are kept (docs/design.md 7.1): `hw` divides the
+changed pixels by H x W as Eq. 1 does; `union` by the pixels that are foreground in either image;
+`local` by the grasped part's footprint in I^- (found from the images alone), so the value grades
+the grasp whatever else lies in the scene. Each has a `-tol` twin that counts only the changes no
+one-cell shift of an edge explains (docs/design.md 7.18), so a clean lift and put-back reads 0.
 
 The executor only measures (an `Attempt` holds DEG under every normalization); labels are made
 here, in one place: `FeedbackConfig.label` turns an attempt into (DEG, ADG, A_hat, R) under one
@@ -18,11 +20,14 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from fagl_bench.types import DEG_NORMS, Attempt, Deg
+from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
+from fagl_bench.types import Attempt, Deg
 
 __all__ = ["DEG_NORMS", "Deg", "FeedbackConfig", "Label", "adg", "adg_hat", "binarize", "deg", "feedback"]
 ADG_STEPS = ("equation", "figure")
 OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black shadows below this
+CELL_KERNEL = np.ones((3, 3), np.uint8)  # one cell in every direction
+PART_STEP_M = 0.004  # a height step between neighbouring cells that ends a part's surface in I^-
 
 
 def binarize(color: np.ndarray, floor: int = OTSU_FLOOR) -> np.ndarray:
@@ -37,16 +42,64 @@ def binarize(color: np.ndarray, floor: int = OTSU_FLOOR) -> np.ndarray:
     return gray > max(otsu, floor)
 
 
-def deg_from_binary(before: np.ndarray, after: np.ndarray) -> Deg:
-    """DEG of two binary images (Eq. 1 and the union normalization)."""
-    changed = int(np.count_nonzero(before != after))
+def changed_pixels(before: np.ndarray, after: np.ndarray) -> tuple[int, int]:
+    """Pixels whose binary value differs, and how many of them no shift of at most one cell of
+    an edge in the other image explains: a pixel that turned background counts only if no
+    foreground of B(I^+) lies within one cell of it, and one that turned foreground only if no
+    foreground of B(I^-) does (the boundary tolerance of docs/design.md 7.18)."""
+    grown_before = cv2.dilate(before.view(np.uint8), CELL_KERNEL).view(bool)
+    grown_after = cv2.dilate(after.view(np.uint8), CELL_KERNEL).view(bool)
+    changed = before != after
+    unexplained = (before & ~grown_after) | (after & ~grown_before)
+    return int(np.count_nonzero(changed)), int(np.count_nonzero(unexplained))
+
+
+def footprint(before: np.ndarray, depth: np.ndarray, region: np.ndarray) -> np.ndarray:
+    """The grasped part as the images show it: the surface of B(I^-) that the jaws meet, grown
+    from the foreground cell under the jaws nearest their centre across neighbouring cells
+    whose heights differ by at most PART_STEP_M (a part's surface is smooth at 2 mm a cell, the
+    edge between two touching parts is not), plus its one-cell rim. When the jaws meet no
+    foreground, the region between them: what a grasp there could have held. A bool mask."""
+    under = before & region
+    if not under.any():
+        return region
+    rows, cols = np.nonzero(under)
+    centre = np.mean(np.nonzero(region), axis=1)
+    nearest = int(np.argmin((rows - centre[0]) ** 2 + (cols - centre[1]) ** 2))
+    fill = np.pad(~before, 1).view(np.uint8)  # floodFill never enters the background
+    heights = np.ascontiguousarray(depth, dtype=np.float32)
+    flags = 8 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)
+    cv2.floodFill(heights, fill, (int(cols[nearest]), int(rows[nearest])), 0, PART_STEP_M, PART_STEP_M, flags)
+    surface = fill[1:-1, 1:-1] == 2
+    return cv2.dilate(surface.view(np.uint8), CELL_KERNEL).view(bool) & before
+
+
+def jaw_region(
+    shape: tuple[int, int], row: float, col: float, phi: float, half_length: float, half_width: float
+) -> np.ndarray:
+    """The heightmap cells between the open jaws of a grasp centred at (row, col) whose fingers
+    close along phi (rows grow towards -y), as a bool mask; lengths in cells."""
+    u = np.array([np.cos(phi), -np.sin(phi)])  # (column, row) direction of closing
+    v = np.array([-u[1], u[0]])
+    centre = np.array([col, row], dtype=float)
+    corners = [centre + a * half_length * u + b * half_width * v for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    mask = np.zeros(shape, np.uint8)
+    cv2.fillConvexPoly(mask, np.round(np.array(corners)).astype(np.int32), 1)
+    return mask.view(bool)
+
+
+def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -> Deg:
+    """DEG of two binary images, as counts (Eq. 1 and the normalizations of docs/design.md 7.1)."""
+    changed, changed_tol = changed_pixels(before, after)
     union = int(np.count_nonzero(before | after))
-    return Deg(hw=changed / before.size, union=changed / union if union else 0.0, changed=changed)
+    return Deg(changed=changed, changed_tol=changed_tol, size=before.size, union=union, footprint=footprint)
 
 
-def deg(color_before: np.ndarray, color_after: np.ndarray) -> Deg:
-    """DEG P of a restorative manipulation from the color heightmaps I^- and I^+ (Eq. 1)."""
-    return deg_from_binary(binarize(color_before), binarize(color_after))
+def deg(color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray) -> Deg:
+    """DEG P of a restorative manipulation from the heightmaps of I^- and I^+ (Eq. 1); `region`
+    is the cells between the grasp's open jaws, which finds the grasped part in I^-."""
+    before, after = binarize(color_before), binarize(color_after)
+    return deg_from_binary(before, after, int(np.count_nonzero(footprint(before, depth_before, region))))
 
 
 def adg(p: float) -> float:
@@ -101,7 +154,7 @@ class FeedbackConfig:
     n: int = 3
     delta: float = 1.0
     steps: str = "equation"
-    deg_norm: str = "union"  # which DEG drives A
+    deg_norm: str = DEFAULT_DEG_NORM  # which DEG drives A
 
     @property
     def c(self) -> tuple[float, ...]:

@@ -6,8 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fagl_bench.norms import DEG_NORMS, TOLERANT
+
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
-DEG_NORMS = ("union", "hw")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class Disturbance:
     rotated_deg: tuple[float, ...] = ()
     threshold_mm: float = 5.0
     scene_motion_mm: float = 0.0  # every part, the grasped one included: the largest corner motion, summed
+    grasped_mm: float = float("nan")  # the grasped part's largest corner motion after the put-back (g = 1)
 
     @property
     def mean_mm(self) -> float:
@@ -57,22 +59,39 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Deg:
-    """DEG P of one restorative manipulation (Eq. 1) under each normalization (docs/design.md 7.1)."""
+    """DEG P of one restorative manipulation (Eq. 1) as pixel counts, so that every normalization
+    (docs/design.md 7.1) is one division: `value(norm)` for a name of DEG_NORMS."""
 
-    hw: float  # Eq. 1 literally: changed pixels / (H * W)
-    union: float  # changed pixels / pixels foreground in either image
-    changed: int
+    changed: int  # pixels whose binary value differs between B(I^-) and B(I^+)
+    changed_tol: int  # of those, the ones that no shift of one cell of the other image's edge explains
+    size: int  # H x W
+    union: int  # pixels foreground in either image
+    footprint: int  # the grasped part as B(I^-) shows it: the foreground under the grasp
 
     def value(self, norm: str) -> float:
+        """changed / H*W (`hw`, Eq. 1 literally), / the union of foregrounds (`union`), or / the
+        grasped part's footprint (`local`, capped at 1); `-tol` counts only unexplained changes."""
         if norm not in DEG_NORMS:
             raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
-        return self.hw if norm == "hw" else self.union
+        base = norm.removesuffix(TOLERANT)
+        changed = self.changed_tol if norm.endswith(TOLERANT) else self.changed
+        whole = {"hw": self.size, "union": self.union, "local": self.footprint}[base]
+        return min(changed / whole, 1.0) if whole else 0.0
+
+    def columns(self) -> dict[str, float]:
+        """One row column per normalization: deg_hw, deg_union, ..., deg_local_tol."""
+        return {deg_column(norm): self.value(norm) for norm in DEG_NORMS}
+
+
+def deg_column(norm: str) -> str:
+    """The row column holding DEG under `norm`."""
+    return "deg_" + norm.replace("-", "_")
 
 
 @dataclass(frozen=True)
 class Attempt:
     """One executed restorative grasp as the harness measured it: the grasp flag g, the outcome,
-    DEG under every normalization, the simulator's truth and the cost. It carries no label: ADG,
+    DEG under every normalization, the simulator's truth (disturbance, mu_min) and the cost. It carries no label: ADG,
     discrete ADG and feedback are computed from it by `quality.FeedbackConfig.label`."""
 
     grasp: Grasp
@@ -88,3 +107,4 @@ class Attempt:
     total_s: float
     scene_seed: int = -1
     scene_attempt: int = 0
+    mu_min: float = float("inf")  # truth: the least friction putting the two jaw contacts in force closure

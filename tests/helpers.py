@@ -13,7 +13,7 @@ def make_attempt(
         grasp=Grasp(0.0, 0.0, 0.0, 0.0, pixel=pixel),
         g=g,
         outcome=outcome or ("success" if g else "no_contact"),
-        deg=Deg(hw=deg_union / 10 if deg_hw is None else deg_hw, union=deg_union, changed=0),
+        deg=make_deg(deg_union, deg_hw),
         disturbance=Disturbance(),
         grasped_kind=None,
         carried_out=g,
@@ -22,3 +22,13 @@ def make_attempt(
         render_s=0.0,
         total_s=0.0,
     )
+
+
+def make_deg(union: float, hw: float | None = None) -> Deg:
+    """A Deg reading `union` under union, local and their -tol twins, and `hw` (default union / 10)
+    under hw: counts over a million pixels, so each value is the float it was given."""
+    whole = 10**6
+    changed = round(union * whole)
+    hw = union / 10 if hw is None else hw
+    size = round(changed / hw) if hw else 2**62
+    return Deg(changed=changed, changed_tol=changed, size=size, union=whole, footprint=whole)

@@ -28,7 +28,8 @@ def test_env_is_registered_and_rewards_with_the_feedback():
         row, col, angle = oracle.act(Observation(obs["color"], obs["depth"])).pixel
         obs, reward, terminated, truncated, info = env.step(np.array([row, col, angle]))
         assert info["g"] and terminated and not truncated  # the single part was carried out
-        assert info["adg"] == 1 - info["deg_union"] and info["adg_hat"] == adg_hat(info["deg_union"], tolerance())
+        p = info["deg_local_tol"]  # the default normalization
+        assert info["adg"] == 1 - p and info["adg_hat"] == adg_hat(p, tolerance()) and info["deg_union"] > p
         assert reward == (1.0 + info["adg_hat"] if info["adg"] > 0.25 else 0.5)  # Eq. 9 with r = 1, e = 0.5
         obs, info = env.reset(seed=5)
         obs, reward, terminated, truncated, info = env.step(np.array([223, 0, 0]))  # the empty corner

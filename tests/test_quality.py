@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from fagl_bench.quality import adg, adg_hat, binarize, deg, deg_from_binary, feedback, tolerance
+from fagl_bench.norms import DEG_NORMS
+from fagl_bench.quality import adg, adg_hat, binarize, deg, deg_from_binary, feedback, jaw_region, tolerance
 
 C = tolerance(3, 1.0)
 
@@ -71,10 +72,12 @@ def test_deg_of_a_synthetic_pair_with_a_known_flipped_count():
     after = np.zeros_like(before)
     after[50:60, 53:63] = True  # shifted 3 px: 30 cells vacated, 30 newly covered
     p = deg_from_binary(before, after)
-    assert p.changed == 60
-    assert p.hw == pytest.approx(60 / (224 * 224))
-    assert p.union == pytest.approx(60 / 130)
-    assert deg_from_binary(before, before).union == 0.0 and deg_from_binary(before, before).hw == 0.0
+    assert p.changed == 60 and p.changed_tol == 2 * 10 * 2  # the tolerance forgives one cell of each band
+    assert p.value("hw") == pytest.approx(60 / (224 * 224))
+    assert p.value("union") == pytest.approx(60 / 130)
+    assert p.value("union-tol") == pytest.approx(40 / 130)
+    same = deg_from_binary(before, before)
+    assert all(same.value(norm) == 0.0 for norm in DEG_NORMS)
 
 
 def color_image(mask: np.ndarray, part=(160, 160, 165), tray=(33, 33, 38)) -> np.ndarray:
@@ -106,6 +109,10 @@ def test_deg_of_color_heightmaps():
     mask = np.zeros((224, 224), bool)
     mask[100:120, 100:130] = True
     moved = np.roll(mask, 5, axis=1)
-    assert deg(color_image(mask), color_image(mask)).union == 0.0
-    p = deg(color_image(mask), color_image(moved))
-    assert p.changed == 2 * 20 * 5 and p.union == pytest.approx(200 / (20 * 35))
+    depth = np.where(mask, 0.01, 0.0).astype(np.float32)
+    jaws = jaw_region(mask.shape, 110, 115, 0.0, 20, 4)  # across the part's middle
+    assert deg(color_image(mask), color_image(mask), depth, jaws).value("union") == 0.0
+    p = deg(color_image(mask), color_image(moved), depth, jaws)
+    assert p.changed == 2 * 20 * 5 and p.value("union") == pytest.approx(200 / (20 * 35))
+    assert p.footprint == 20 * 30 and p.value("local") == pytest.approx(200 / 600)
+    assert p.value("local-tol") == pytest.approx(2 * 20 * 4 / 600)

@@ -1,7 +1,9 @@
 import numpy as np
+import pandas as pd
 import pytest
 
 from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
+from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
 from fagl_bench.quality import FeedbackConfig, deg
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.objects import load_object_set
@@ -43,8 +45,8 @@ def test_untouched_scene_has_zero_deg(world, executor):
     build_scene(world, scene_file("cluttered"), seen())
     executor.attach()
     first, second = executor.observe(), executor.observe()
-    p = deg(first.color, second.color)
-    assert p.hw == 0.0 and p.union == 0.0
+    p = deg(first.color, second.color, first.depth, np.ones(first.depth.shape, bool))
+    assert all(p.value(norm) == 0.0 for norm in DEG_NORMS)
 
 
 def test_a_neighbour_pushed_2cm_shows_in_deg_and_in_the_true_displacement(world, executor):
@@ -57,9 +59,9 @@ def test_a_neighbour_pushed_2cm_shows_in_deg_and_in_the_true_displacement(world,
     world.client.resetBasePositionAndOrientation(pushed, (pos[0] + 0.02, pos[1], pos[2]), orn)
     world.settle()
     after = executor.observe()
-    p = deg(before.color, after.color)
+    p = deg(before.color, after.color, before.depth, np.zeros(before.depth.shape, bool))
     moved = disturbance(world, poses)
-    assert p.union > 0.05 and p.hw > 0.0
+    assert p.value("union") > 0.05 and p.value("hw") > 0.0 and p.value("union-tol") > 0.04
     assert moved.max_mm > 5.0 and moved.n_moved == 1
 
 
@@ -82,10 +84,12 @@ def test_clean_lift_and_put_back_of_an_isolated_part_has_small_deg(world, execut
     assert clean.g and clean.outcome == "success" and clean.carried_out
     assert not world.parts  # carried out of the workspace
     # 1 px of edge shift already changes ~15 % of a small part's pixels at 2 mm/px
-    assert clean.deg.union < 0.25 and clean.deg.hw < 0.002
-    assert sloppy.deg.union > 2 * clean.deg.union  # a grasp that turns the part shows it
+    assert clean.deg.value("union") < 0.25 and clean.deg.value("hw") < 0.002
+    assert clean.deg.value(DEFAULT_DEG_NORM) < 0.05  # the tolerance forgives one-cell edge shifts
+    for norm in ("union", DEFAULT_DEG_NORM):  # a grasp that turns the part shows it
+        assert sloppy.deg.value(norm) > 2 * clean.deg.value(norm) + 0.01
     label = FeedbackConfig().label(clean)
-    assert label.deg == clean.deg.union and label.feedback == pytest.approx(1.0 + label.adg_hat)
+    assert label.deg == clean.deg.value(DEFAULT_DEG_NORM) and label.feedback == pytest.approx(1.0 + label.adg_hat)
 
 
 def test_grasped_part_does_not_slip_during_the_lift(world, executor):
@@ -163,15 +167,15 @@ def test_cluttered_runs_complete_and_account_for_every_part(method):
             assert r["outcome"] in OUTCOMES
             assert r["g"] == (r["outcome"] == "success")
             assert r["g"] == (r["grasped_kind"] != "")
-    assert all(0.0 <= r["deg_union"] <= 1.0 and r["adg"] == pytest.approx(1 - r["deg_union"]) for r in rows)
+    assert all(0.0 <= r["deg_local_tol"] <= 1.0 and r["adg"] == pytest.approx(1 - r["deg_local_tol"]) for r in rows)
 
 
 def test_same_seed_gives_identical_rows():
     timing = set(TIMING_COLUMNS)
     first = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
     second = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
-    strip = [[{k: v for k, v in r.items() if k not in timing} for r in rows] for rows in (first, second)]
-    assert strip[0] == strip[1]
+    strip = [pd.DataFrame(rows).drop(columns=list(timing)) for rows in (first, second)]
+    assert strip[0].equals(strip[1])  # NaN (a failed grasp's grasped_moved_mm) equals NaN here
 
 
 def test_scene_motion_is_the_largest_corner_motion(world):

@@ -25,7 +25,7 @@ def stored(tmp_path_factory):
 
 
 def test_run_stores_rows_and_a_manifest(stored):
-    run = stored / "runs" / "oracle__single__seen__seed0__union"
+    run = stored / "runs" / "oracle__single__seen__seed0__local-tol"
     rows = pd.read_parquet(run / "attempts.parquet")
     assert len(rows) == 6 and set(rows["method"]) == {"oracle"}
     assert {"g", "outcome", "deg_hw", "deg_union", "adg", "adg_hat", "feedback", "disturbance_max_mm"} <= set(rows)
@@ -49,10 +49,10 @@ def test_table_in_three_formats(stored):
 
 
 def test_a_stored_run_is_not_run_again(stored):
-    before = (stored / "runs" / "random__single__seen__seed0__union" / "attempts.parquet").read_bytes()
+    before = (stored / "runs" / "random__single__seen__seed0__local-tol" / "attempts.parquet").read_bytes()
     result = invoke("run", "--method", "random", "--scenario", "single", "--attempts", 6, "--results", stored)
     assert result.exit_code == 0 and "already stored" in result.output
-    assert (stored / "runs" / "random__single__seen__seed0__union" / "attempts.parquet").read_bytes() == before
+    assert (stored / "runs" / "random__single__seen__seed0__local-tol" / "attempts.parquet").read_bytes() == before
 
 
 @pytest.mark.parametrize(

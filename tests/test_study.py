@@ -23,7 +23,7 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
     # a training precedes the evaluations of its checkpoint
     order = [j.name for j in jobs]
-    training, evaluation = "vgl__quick__lite__delta1__parts__seed0", "vgl-lite-quick-d1__single__seen__seed0__union"
+    training, evaluation = "vgl__quick__lite__delta1__parts__seed0", "vgl-lite-quick-d1__single__seen__seed0__local-tol"
     assert order.index(training) < order.index(evaluation)
 
 
@@ -64,7 +64,7 @@ def test_outputs_are_the_three_tables_and_the_figures(stored):
     folder = study.write_outputs(stored, "quick", "lite", seeds=1)
     table = (folder / "table_I.md").read_text()
     assert "| random |" in table and "| oracle |" in table
-    for name in ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_vs_displacement.png", "learning_curves.png"):
+    for name in ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_validation.png", "learning_curves.png"):
         assert (folder / name).exists(), name
 
 
@@ -79,7 +79,7 @@ def test_plot_draws_every_figure(stored, tmp_path):
     )
     assert result.exit_code == 0, result.output
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"metrics_seen.png", "deg_vs_displacement_seen.png", "learning_curves.png"} <= names
+    assert {"metrics_seen.png", "deg_validation_seen.png", "learning_curves.png"} <= names
     assert any(n.startswith("fig5_oracle_single_") for n in names)
     bad = runner.invoke(app, ["plot", "--kind", "pie", "--results", str(stored)])
     assert bad.exit_code == 1 and "unknown --kind" in bad.output

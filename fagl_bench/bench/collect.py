@@ -67,8 +67,7 @@ class SceneCollector:
                 {
                     "g": attempt.g,
                     "outcome": attempt.outcome,
-                    "deg_union": attempt.deg.union,
-                    "deg_hw": attempt.deg.hw,
+                    **attempt.deg.columns(),
                     "feedback": method.label(attempt),
                     "sample": samples.pop(),
                 }

@@ -23,6 +23,7 @@ from fagl_bench.bench.profiles import TrainConfig, check_explore
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import Method, method_spec
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -41,7 +42,7 @@ class EvalConfig:
     objects: str = "seen"
     attempts: int = 30
     seed: int = 0
-    deg_norm: str = "union"
+    deg_norm: str = DEFAULT_DEG_NORM
     fit_gripper: bool = False
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
@@ -115,8 +116,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "g": attempt.g,
         "outcome": attempt.outcome,
         "deg_norm": label.deg_norm,
-        "deg_hw": attempt.deg.hw,
-        "deg_union": attempt.deg.union,
+        **attempt.deg.columns(),
         "adg": label.adg,
         "adg_hat": label.adg_hat,
         "feedback": label.feedback,
@@ -124,6 +124,8 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "disturbance_max_mm": d.max_mm,
         "n_moved": d.n_moved,
         "scene_motion_mm": d.scene_motion_mm,
+        "grasped_moved_mm": d.grasped_mm,
+        "mu_min": attempt.mu_min,
         "others_moved_mm": list(d.moved_mm),
         "others_rotated_deg": list(d.rotated_deg),
         "grasped_kind": attempt.grasped_kind or "",

@@ -1,5 +1,5 @@
 """Figures (`fagl-bench plot`): metric bars with interval whiskers, the paper's Fig. 5 for any
-method and scene, DEG against the true displacement, and learning curves side by side.
+method and scene, the validation of DEG against the simulator's truth, and learning curves.
 
 Every figure is drawn from stored rows, stored training logs, or (Fig. 5) one grasp executed
 for the purpose in a fresh world; nothing is typed in.
@@ -53,28 +53,47 @@ def metric_bars(table: SummaryTable, path: Path) -> Path:
     return _save(fig, path)
 
 
-def deg_vs_displacement(rows: pd.DataFrame, path: Path) -> tuple[Path, float]:
-    """DEG (union) of every attempt against the true motion of the scene between O- and O+ (the
-    largest corner motion of every part, the grasped one included, summed), with Spearman's rank
-    correlation: does the image metric rank attempts as the simulator does?"""
-    from scipy.stats import spearmanr
-
+def deg_validation(
+    spearman: pd.DataFrame, labels: pd.DataFrame, aadg: pd.DataFrame, truths: dict[str, str], path: Path
+) -> Path:
+    """The DEG validation of docs/design.md 7.18 on one page: Spearman rho of each normalization
+    with each truth per scenario, the spread of the Eq. 9 label among successes, and AADG|g=1 per
+    scenario for the measured methods beside the paper's trend (`bench/deg_check.py` measures;
+    `truths` names the truth columns)."""
     plt = _pyplot()
-    column = "scene_motion_mm" if "scene_motion_mm" in rows else "disturbance_mean_mm"
-    chosen = rows.dropna(subset=[column])
-    rho = float(spearmanr(chosen["deg_union"], chosen[column]).statistic) if len(chosen) > 2 else np.nan
-    fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=110)
-    for method, group in chosen.groupby("method"):
-        ax.scatter(group[column], group["deg_union"], s=9, alpha=0.6, label=method)
-    ax.set_xscale("symlog", linthresh=1.0)
-    what = "scene motion" if column == "scene_motion_mm" else "mean displacement of the other parts"
-    ax.set_xlabel(f"{what} (mm, simulator)")
-    ax.set_ylabel("DEG (union, image)")
-    ax.set_title(f"DEG vs true motion, Spearman rho = {rho:.2f} (n = {len(chosen)})")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    scenarios = list(dict.fromkeys(spearman["scenario"]))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), dpi=110)
+    norms = list(dict.fromkeys(spearman["deg_norm"]))
+    cells = spearman.set_index(["deg_norm", "scenario"])
+    grid = np.array([[cells.loc[(n, s), t] for s in scenarios for t in truths] for n in norms], dtype=float)
+    image = axes[0].imshow(grid, cmap="RdBu", vmin=-1, vmax=1, aspect="auto")
+    for (i, j), value in np.ndenumerate(grid):
+        axes[0].text(j, i, "" if np.isnan(value) else f"{value:.2f}", ha="center", va="center", fontsize=7)
+    axes[0].set_yticks(range(len(norms)), norms)
+    axes[0].set_xticks(range(grid.shape[1]), [f"{s[:4]}: {t}" for s in scenarios for t in truths.values()])
+    axes[0].tick_params(axis="x", rotation=70, labelsize=7)
+    axes[0].set_title("Spearman rho of DEG with the truth (successes)")
+    fig.colorbar(image, ax=axes[0], fraction=0.04)
+    bottom = np.zeros(len(labels))
+    for value in labels.columns:
+        axes[1].bar(labels.index, labels[value], bottom=bottom, label=f"R = {value:g}")
+        bottom += labels[value].to_numpy()
+    axes[1].tick_params(axis="x", rotation=30)
+    axes[1].set_ylabel("share of successes")
+    axes[1].set_title("Eq. 9 label among successes (base C)")
+    axes[1].legend(fontsize=7)
+    for _, row in aadg.iterrows():
+        paper = row["method"].startswith("paper-")
+        name = row["method"] if paper else f"{row['method']} {row['deg_norm']}"
+        style = dict(color="black", linewidth=2.5) if paper else dict(alpha=0.8)
+        axes[2].plot(scenarios, [row[s] for s in scenarios], "--" if paper else "-o", label=name, **style)
+    axes[2].set_ylabel("AADG | g = 1")
+    axes[2].set_ylim(0, 1.02)
+    axes[2].set_title("AADG|g=1 per scenario (paper: AADG / GSR)")
+    axes[2].legend(fontsize=6, ncol=2)
+    axes[2].grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path), rho
+    return _save(fig, path)
 
 
 def learning_curves(logs: dict[str, pd.DataFrame], path: Path, window: int = 50) -> Path:

@@ -37,13 +37,20 @@ def make_plots(
     if "bars" in chosen:
         written.append(Figure(figures.metric_bars(summarize(rows, name), out / f"metrics_{name}.png")))
     if "deg" in chosen:
-        path, rho = figures.deg_vs_displacement(rows[rows["objects"] == name], out / f"deg_vs_displacement_{name}.png")
-        written.append(Figure(path, f"DEG vs true displacement: Spearman rho = {rho:.2f}"))
+        written.append(deg_figure(rows[rows["objects"] == name], out / f"deg_validation_{name}.png"))
     if "curves" in chosen:
         written.append(Figure(figures.learning_curves(training_logs(results), out / "learning_curves.png")))
     if "fig5" in chosen:
         written.append(Figure(grasp_figure(fig5, scene, results, out)))
     return written
+
+
+def deg_figure(rows, path: Path) -> Figure:
+    """The DEG validation figure, and the normalization that tracks the truth best in one line."""
+    from fagl_bench.bench.deg_check import validate
+
+    best, successes = validate(rows, path)
+    return Figure(path, f"DEG validation over {successes} successes: {best} tracks the truth best")
 
 
 def grasp_figure(config: EvalConfig, scene: int, results: Path, out: Path) -> Path:

@@ -238,7 +238,7 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
 
 def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     """The three tables (Markdown and CSV) and the figures into results/studies/<profile>/."""
-    from fagl_bench.bench import figures
+    from fagl_bench.bench import deg_check, figures
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label, outcomes, summarize, to_csv, to_markdown
 
@@ -264,10 +264,10 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     )
     (folder / "table_III.csv").write_text(to_csv(ablation))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
-    _, rho = figures.deg_vs_displacement(base, folder / "deg_vs_displacement.png")
+    best = deg_check.validate(base, folder / "deg_validation.png")[0] if "mu_min" in base else None
     figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder / "learning_curves.png")
     (folder / "summary.json").write_text(
-        json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_displacement_spearman": rho}, indent=1) + "\n"
+        json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}, indent=1) + "\n"
     )
     return folder
 

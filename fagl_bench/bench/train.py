@@ -182,8 +182,7 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
                         "g": attempt.g,
                         "explored": bool(getattr(method, "last_explored", False)),
                         "outcome": attempt.outcome,
-                        "deg_union": attempt.deg.union,
-                        "deg_hw": attempt.deg.hw,
+                        **attempt.deg.columns(),
                         "feedback": method.label(attempt),
                     }
                     if learned(row, stats, at):

@@ -56,27 +56,10 @@ def check_grasp(world, grasp: Grasp, gripper: GripperConfig | None = None, mu: f
     jaws_clear = all(hit[0] < 0 for hit in down)
 
     # 2. closing rays from each jaw towards the centre
-    starts, ends, sides = [], [], []
-    for side in (-1.0, 1.0):  # -1: the jaw on the -u side, closing along +u
-        for h in PROBE_HEIGHTS_M:
-            for w in PROBE_WIDTHS:
-                origin = centre + side * u * half_open + v * w * cfg.finger_width_m + np.array([0, 0, h])
-                starts.append(origin.tolist())
-                ends.append((origin - side * u * half_open).tolist())
-                sides.append(side)
-    hits = world.client.rayTestBatch(starts, ends)
-    parts = set(world.parts)
-    first: dict[float, list] = {-1.0: [], 1.0: []}
-    for side, hit in zip(sides, hits):
-        if hit[0] >= 0:
-            first[side].append(hit)
+    first = _closing_hits(world, grasp, cfg)
     bodies = {side: {h[0] for h in first[side]} for side in first}
-    target = None
-    common = (bodies[-1.0] & bodies[1.0]) & parts
-    if common:
-        # the part met by most rays from both jaws
-        target = max(common, key=lambda b: sum(h[0] == b for s in first for h in first[s]))
-    touches_others = any(b != target and b in parts for s in bodies for b in bodies[s]) or not jaws_clear
+    target = _target(world, first)
+    touches_others = any(b != target and b in world.parts for s in bodies for b in bodies[s]) or not jaws_clear
     if target is None:
         return AntipodalCheck(False, None, 90.0, 0.0, jaws_clear, touches_others)
 
@@ -92,6 +75,56 @@ def check_grasp(world, grasp: Grasp, gripper: GripperConfig | None = None, mu: f
     fits = width <= 2 * half_open - 0.002
     antipodal = in_cone and fits and jaws_clear
     return AntipodalCheck(antipodal, target, worst, width, jaws_clear, touches_others)
+
+
+def mu_min(world, grasp: Grasp, gripper: GripperConfig | None = None) -> float:
+    """The least friction coefficient at which the two jaw contacts of `grasp` are in force
+    closure: tan of the larger angle between a contact's inward normal and the line joining the
+    contacts (each jaw's contact is the mean point and mean normal of its rays on the part both
+    jaws meet). 0 for a grasp across two parallel faces; inf where the jaws meet no common part.
+    Truth for the harness only: it reads the simulator's geometry."""
+    first = _closing_hits(world, grasp, gripper or GripperConfig())
+    target = _target(world, first)
+    if target is None:
+        return math.inf
+    points, normals = {}, {}
+    for side in (-1.0, 1.0):
+        on_target = [h for h in first[side] if h[0] == target]
+        points[side] = np.mean([h[3] for h in on_target], axis=0)
+        normals[side] = -np.mean([h[4] for h in on_target], axis=0)  # into the part
+    line = points[1.0] - points[-1.0]  # the -u jaw pushes along it, the +u jaw against it
+    worst = max(_angle_deg(normals[-1.0], line), _angle_deg(normals[1.0], -line))
+    return math.tan(math.radians(worst)) if worst < 89.9 else math.inf
+
+
+def _closing_hits(world, grasp: Grasp, cfg: GripperConfig) -> dict[float, list]:
+    """Rays from each open jaw towards the grasp centre at PROBE_HEIGHTS_M across the finger
+    width: the hits of each side (-1: the jaw on the -u side, closing along +u)."""
+    u = np.array([math.cos(grasp.phi), math.sin(grasp.phi), 0.0])
+    v = np.array([-u[1], u[0], 0.0])
+    centre = np.array([grasp.x, grasp.y, grasp.z])
+    half_open = min(grasp.omega, cfg.max_opening_m) / 2
+    starts, ends, sides = [], [], []
+    for side in (-1.0, 1.0):
+        for h in PROBE_HEIGHTS_M:
+            for w in PROBE_WIDTHS:
+                origin = centre + side * u * half_open + v * w * cfg.finger_width_m + np.array([0, 0, h])
+                starts.append(origin.tolist())
+                ends.append((origin - side * u * half_open).tolist())
+                sides.append(side)
+    first: dict[float, list] = {-1.0: [], 1.0: []}
+    for side, hit in zip(sides, world.client.rayTestBatch(starts, ends)):
+        if hit[0] >= 0:
+            first[side].append(hit)
+    return first
+
+
+def _target(world, first: dict[float, list]) -> int | None:
+    """The part both jaws meet, by most rays when they meet several (None if no common part)."""
+    common = {h[0] for h in first[-1.0]} & {h[0] for h in first[1.0]} & set(world.parts)
+    if not common:
+        return None
+    return max(common, key=lambda b: sum(h[0] == b for s in first for h in first[s]))
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:

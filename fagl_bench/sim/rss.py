@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fagl_bench.quality import deg
+from fagl_bench.quality import deg, jaw_region
+from fagl_bench.sim.antipodal import mu_min
 from fagl_bench.sim.camera import Camera, Heightmaps, observe
 from fagl_bench.sim.gripper import Gripper, GripperConfig
 from fagl_bench.sim.world import World
@@ -93,6 +94,15 @@ class RestorativeExecutor:
             maps_or_obs.depth, row, col, angle_index, n_angles, self.world.config.workspace, self.gripper_config
         )
 
+    def jaws(self, grasp: Grasp, shape: tuple[int, int]) -> np.ndarray:
+        """The heightmap cells between the grasp's open jaws, where DEG looks for the grasped part."""
+        ws, cfg = self.world.config.workspace, self.gripper_config
+        row, col = ws.pixel_of(grasp.x, grasp.y)
+        half_length = min(grasp.omega, cfg.max_opening_m) / 2 / ws.resolution_m
+        return jaw_region(
+            shape, float(row), float(col), grasp.phi, half_length, cfg.finger_width_m / 2 / ws.resolution_m
+        )
+
     # --- one attempt -----------------------------------------------------------------------
 
     def execute(self, grasp: Grasp, before: Heightmaps) -> Outcome:
@@ -101,6 +111,7 @@ class RestorativeExecutor:
         world, gripper, cfg = self.world, self.gripper, self.config
         steps0, physics0, render0, start = world.steps, world.physics_s, self.render_s, time.perf_counter()
         poses_before = {b: world.pose(b) for b in world.parts}
+        friction = mu_min(world, grasp, self.gripper_config)  # truth, measured before anything moves
 
         t = np.array([grasp.x, grasp.y, grasp.z])
         t_l = t + np.array([0.0, 0.0, self.gripper_config.lift_height_m])
@@ -129,7 +140,7 @@ class RestorativeExecutor:
             grasp=grasp,
             g=g,
             outcome=outcome,
-            deg=deg(before.color, after.color),
+            deg=deg(before.color, after.color, before.depth, self.jaws(grasp, before.depth.shape)),
             disturbance=moved,
             grasped_kind=grasped_kind,
             carried_out=carried,
@@ -137,6 +148,7 @@ class RestorativeExecutor:
             physics_s=world.physics_s - physics0,
             render_s=self.render_s - render0,
             total_s=time.perf_counter() - start,
+            mu_min=friction,
         )
         return Outcome(attempt, after, self.observe if g else None)
 
@@ -197,18 +209,20 @@ class RestorativeExecutor:
 def disturbance(world: World, poses_before: dict, exclude: int | None = None) -> Disturbance:
     """How far every part except `exclude` moved since `poses_before` (mm and degrees), and the
     whole scene's motion: the largest distance any corner of each part's box moved, summed over
-    every part still there (the grasped one included), in mm."""
-    moved, rotated, scene = [], [], 0.0
+    every part still there (the grasped one included), in mm; and that of `exclude` alone."""
+    moved, rotated, scene, grasped = [], [], 0.0, float("nan")
     for body, before in poses_before.items():
         if body not in world.parts:
             continue
         now = world.pose(body)
-        scene += corner_motion_mm(world, world.parts[body], before, now)
+        motion = corner_motion_mm(world, world.parts[body], before, now)
+        scene += motion
         if body == exclude:
+            grasped = motion
             continue
         moved.append(float(np.linalg.norm(np.subtract(now.position, before.position)) * 1000))
         rotated.append(quaternion_angle_deg(before.orientation, now.orientation))
-    return Disturbance(tuple(moved), tuple(rotated), scene_motion_mm=scene)
+    return Disturbance(tuple(moved), tuple(rotated), scene_motion_mm=scene, grasped_mm=grasped)
 
 
 def corner_motion_mm(world: World, kind, before, after) -> float:

@@ -1,0 +1,6 @@
+"""The names of DEG's normalizations (docs/design.md 7.1, 7.18): a leaf the CLI may import."""
+
+DEG_BASES = ("union", "hw", "local")  # what the changed pixels are divided by
+TOLERANT = "-tol"  # suffix: count only the changes no one-cell shift of an edge explains
+DEG_NORMS = (*DEG_BASES, *(base + TOLERANT for base in DEG_BASES))
+DEFAULT_DEG_NORM = "local-tol"  # chosen by the validation of docs/design.md 7.18
