@@ -178,22 +178,26 @@ def table(
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
     by: Annotated[Optional[str], typer.Option(help="'outcome': break attempts down by outcome.")] = None,  # noqa: UP045
+    versus: Annotated[
+        Optional[str],  # noqa: UP045
+        typer.Option(help="Compare this method (or label) with every peer: differences, intervals, P(better)."),
+    ] = None,
 ) -> None:
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.bench import tables
     from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.render import outcome_table, print_damaged, summary_table
+    from fagl_bench.render import print_damaged, print_outcomes, print_versus, summary_table
 
     tables.check_options(fmt, by)
     damaged: list = []
     summary = tables.stored_table(results, objects, alpha, seeds, damaged)
     reference = paper_cells(summary.objects) if paper else None
-    if by == "outcome":
-        shares = tables.outcomes(tables.stored_rows(results, seeds, []), summary.objects)
-        if fmt == "rich":
-            outcome_table(shares)
-        else:
-            typer.echo(shares.to_csv() if fmt == "csv" else tables.outcomes_markdown(shares) + "\n", nl=False)
+    if versus is not None:
+        from fagl_bench.bench.versus import compare
+
+        print_versus(compare(tables.stored_rows(results, seeds, []), versus, summary.objects, alpha), fmt)
+    elif by == "outcome":
+        print_outcomes(tables.outcomes(tables.stored_rows(results, seeds, []), summary.objects), fmt)
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

@@ -128,6 +128,33 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
 
 
+def print_versus(table, fmt: str) -> None:
+    """`table --versus`: the reference minus each peer, per metric, with the verdict."""
+    from fagl_bench.bench.versus import METRICS, format_difference, to_markdown
+
+    if fmt != "rich":
+        print(table.to_csv(index=False) if fmt == "csv" else to_markdown(table), end="\n" if fmt != "csv" else "")
+        return
+    reference = table["reference"].iloc[0] if len(table) else "?"
+    title = f"{reference} minus each peer: difference [95 % stratified interval] (P(better)) verdict"
+    out = Table(title=title, box=box.SIMPLE_HEAD)
+    for column in ("peer", "scenario", "seeds", *METRICS):
+        out.add_column(column, no_wrap=True)
+    for _, r in table.iterrows():
+        out.add_row(r["peer"], r["scenario"], r["seeds"], *(format_difference(r, m) for m in METRICS))
+    wide(240).print(out)
+
+
+def print_outcomes(shares, fmt: str) -> None:
+    """`table --by outcome` in the format asked for."""
+    from fagl_bench.bench.tables import outcomes_markdown
+
+    if fmt == "rich":
+        outcome_table(shares)
+    else:
+        print(shares.to_csv() if fmt == "csv" else outcomes_markdown(shares) + "\n", end="")
+
+
 def outcome_table(shares) -> None:
     out = Table(title="attempts by outcome (share of each cell's attempts)", box=box.SIMPLE_HEAD)
     for col in ("method", "scenario", *shares.columns):

@@ -157,3 +157,27 @@ def test_the_default_rule_passes_over_a_binary_label_however_well_it_ranks():
         [{"deg_norm": n, "scenario": s, **{t: rho[n] for t in TRUTHS}} for n in rho for s in ("single", "all")]
     )
     assert best_normalization(spearman, labels) == "b"
+
+
+@pytest.mark.parametrize("norm", DEG_NORMS)
+def test_run_takes_every_deg_norm_and_labels_its_rows_with_it(tmp_path, norm):
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+    from fagl_bench.types import deg_column
+
+    args = ["run", "--method", "random", "--scenario", "scattered", "--attempts", "2", "--deg-norm", norm]
+    result = CliRunner().invoke(app, [*args, "--results", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    rows = pd.read_parquet(tmp_path / "runs" / f"random__scattered__seen__seed0__{norm}" / "attempts.parquet")
+    assert np.allclose(rows["adg"], 1 - rows[deg_column(norm)]) and "mu_min" in rows
+
+
+def test_an_unknown_deg_norm_is_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+
+    result = CliRunner().invoke(app, ["run", "--deg-norm", "tol", "--results", str(tmp_path)])
+    assert result.exit_code != 0 and result.output.strip().count("\n") == 0 and "local-tol" in result.output

@@ -1,4 +1,4 @@
-"""Tables from stored rows: bootstrap intervals, seeds, outcomes, the paper's values, the ablation's input."""
+"""Tables from stored rows: seeds, outcomes, the paper's values, the ablation's input."""
 
 import numpy as np
 import pandas as pd
@@ -7,31 +7,12 @@ from typer.testing import CliRunner
 
 from fagl_bench.bench.paper import TABLE_I, TABLE_III
 from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.tables import bootstrap_ci, outcomes, summarize
+from fagl_bench.bench.tables import outcomes, summarize
 from fagl_bench.cli import app
 
 from .test_cli import assert_one_line_error
 
 runner = CliRunner()
-
-
-def test_bootstrap_interval_of_a_known_sample():
-    g = np.array([True] * 50 + [False] * 50)  # GSR 0.5 over 100: the binomial interval is 0.5 +- 0.098
-    a = np.ones(100)
-    ci = bootstrap_ci(g, a, np.zeros(100), replicates=4000)
-    lo, hi = ci["GSR"]
-    assert lo == pytest.approx(0.40, abs=0.015) and hi == pytest.approx(0.60, abs=0.015)
-    assert ci["AADG"] == ci["GSR"]  # ADG 1 on every success
-    assert ci["F"][0] == pytest.approx(lo, abs=1e-9)
-    sure = bootstrap_ci(np.ones(30, bool), np.full(30, 0.8), np.zeros(30))
-    assert sure["GSR"] == (1.0, 1.0) and sure["AADG"] == pytest.approx((0.8, 0.8))
-
-
-def test_the_interval_keeps_each_seeds_share():
-    # seed 0 always succeeds, seed 1 never: resampling within seeds keeps GSR at exactly 0.5
-    g = np.array([True] * 20 + [False] * 20)
-    ci = bootstrap_ci(g, np.ones(40), np.array([0] * 20 + [1] * 20))
-    assert ci["GSR"] == (0.5, 0.5)
 
 
 def rows(method="random", seed=0, n=10, successes=5, scenario="single"):
@@ -105,3 +86,42 @@ def test_paper_rows_belong_to_their_table():
     assert paper_label("fagl-lite-quick-d1") == "fagl" and paper_label("random") == "random"
     assert paper_label("fagl-lite-quick-d0.5") is None  # a Table III row, not Table I's FAGL
     assert ablation_label("fagl-lite-quick-d2") == "fagl-d2"
+
+
+def study(successes: dict[str, list[int]], n: int = 30) -> pd.DataFrame:
+    """Rows of methods at one seed per entry of their list (fagl's label as the study writes it)."""
+    frames = []
+    for method, per_seed in successes.items():
+        for seed, k in enumerate(per_seed):
+            frame = rows(method, seed, n, k)
+            frame["label"] = "fagl-lite-quick-d1" if method == "fagl" else method
+            frames.append(frame)
+    return pd.concat(frames)
+
+
+def test_versus_calls_a_finding_only_with_three_seeds_and_an_interval_clear_of_zero():
+    from fagl_bench.bench.versus import compare
+
+    table = compare(study({"fagl": [27, 28, 26], "vgl": [10, 12, 9], "aspn": [27, 28, 26], "ain": [27, 28]}))
+    by_peer = table.set_index("peer")
+    assert list(by_peer.index) == ["vgl", "ain", "aspn"]  # the paper's order
+    assert by_peer.loc["vgl", "GSR verdict"] == "better" and by_peer.loc["vgl", "P(GSR)"] == 1.0
+    assert by_peer.loc["vgl", "GSR"] == pytest.approx((81 - 31) / 90)
+    assert by_peer.loc["aspn", "GSR verdict"] == "within noise" and by_peer.loc["aspn", "P(GSR)"] == 0.5
+    assert by_peer.loc["ain", "seeds"] == "3/2"
+    worse = compare(study({"fagl": [5, 6, 4], "vgl": [25, 26, 24]})).iloc[0]
+    assert worse["GSR verdict"] == "worse" and worse["P(GSR)"] == 0.0
+    few = compare(study({"fagl": [27], "vgl": [5]})).iloc[0]
+    assert few["GSR verdict"] == "better? (1 seed)"
+
+
+def test_table_versus(tmp_path):
+    s = ResultStore.open(tmp_path)
+    frame = study({"fagl": [27, 28, 26], "random": [10, 12, 9]})
+    for label, group in frame.groupby("label"):
+        s.write_rows(f"{label}__single__seen__seedN__union", group.to_dict("records"))
+    md = runner.invoke(app, ["table", "--results", str(tmp_path), "--versus", "fagl", "--format", "markdown"])
+    assert md.exit_code == 0, md.output
+    assert "| random | single | 3/3 | +0.56 [" in md.output and "(1.00) better" in md.output
+    wrong = runner.invoke(app, ["table", "--results", str(tmp_path), "--versus", "vgl"])
+    assert_one_line_error(wrong, "no stored run of it")

@@ -82,11 +82,16 @@ def deg_validation(
     axes[1].set_ylabel("share of successes")
     axes[1].set_title("Eq. 9 label among successes (base C)")
     axes[1].legend(fontsize=7)
+    layouts = [s for s in scenarios if s in aadg.columns]  # the pooled `all` has no AADG of its own
+    colours = {norm: plt.cm.tab10(i) for i, norm in enumerate(norms)}
+    paper_styles = iter(("--", "-."))
     for _, row in aadg.iterrows():
-        paper = row["method"].startswith("paper-")
-        name = row["method"] if paper else f"{row['method']} {row['deg_norm']}"
-        style = dict(color="black", linewidth=2.5) if paper else dict(alpha=0.8)
-        axes[2].plot(scenarios, [row[s] for s in scenarios], "--" if paper else "-o", label=name, **style)
+        values = [row[s] for s in layouts]
+        if row["method"].startswith("paper-"):
+            axes[2].plot(layouts, values, next(paper_styles), color="black", linewidth=2.5, label=row["method"])
+        else:
+            style, colour = ("-o" if row["method"] == "oracle" else ":s"), colours.get(row["deg_norm"])
+            axes[2].plot(layouts, values, style, color=colour, label=f"{row['method']} {row['deg_norm']}")
     axes[2].set_ylabel("AADG | g = 1")
     axes[2].set_ylim(0, 1.02)
     axes[2].set_title("AADG|g=1 per scenario (paper: AADG / GSR)")

@@ -238,7 +238,7 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
 
 def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     """The three tables (Markdown and CSV) and the figures into results/studies/<profile>/."""
-    from fagl_bench.bench import deg_check, figures
+    from fagl_bench.bench import deg_check, figures, versus
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label, outcomes, summarize, to_csv, to_markdown
 
@@ -258,6 +258,10 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         (folder / f"table_{number}.csv").write_text(to_csv(table))
         figures.metric_bars(table, folder / f"metrics_{objects}.png")
         written[objects] = table
+        if (base[base["objects"] == objects]["method"] == "fagl").any():
+            comparison = versus.compare(base, "fagl", objects)
+            (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
+            (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
     ablation = summarize(rows[rows["method"] == "fagl"], "seen")
     (folder / "table_III.md").write_text(
         to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label) + "\n"

@@ -2,8 +2,8 @@
 true disturbance per method and scenario; or the failures broken down by outcome.
 
 Rows of several seeds (training seeds and disjoint evaluation scene sets) pool into one cell:
-the value is computed over all its attempts, and the interval is a percentile bootstrap that
-resamples attempts within each seed (so every replicate keeps each seed's share).
+the value is computed over all its attempts, and the interval is the stratified bootstrap of
+`bench/stats.py` (attempts resampled within each seed, so every replicate keeps each seed's share).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fagl_bench.bench.stats import Attempts, interval
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
@@ -23,7 +24,6 @@ from fagl_bench.types import OUTCOMES
 METHOD_ORDER = ("vgl", "fcgqcnn", "ain", "aspn", "fagl", "random", "oracle")  # the paper's rows, then references
 METRICS = ("GSR", "AADG", "F", "AADG|g=1", "n")
 WITH_CI = ("GSR", "AADG", "F")
-BOOTSTRAP_REPLICATES = 2000
 
 
 @dataclass(frozen=True)
@@ -37,32 +37,6 @@ class SummaryTable:
     scenarios: tuple[str, ...]
     cells: dict[tuple[str, str], dict[str, float]]
     alpha: float
-
-
-def bootstrap_ci(
-    g: np.ndarray,
-    a: np.ndarray,
-    groups: np.ndarray,
-    alpha: float = 0.5,
-    level: float = 0.95,
-    replicates: int = BOOTSTRAP_REPLICATES,
-    seed: int = 0,
-) -> dict[str, tuple[float, float]]:
-    """Percentile intervals of GSR, AADG and F, resampling attempts within each group (seed)."""
-    rng = np.random.default_rng(seed)
-    success = np.zeros(replicates)
-    adg_sum = np.zeros(replicates)
-    g, a, groups = np.asarray(g, float), np.asarray(a, float), np.asarray(groups)
-    for key in np.unique(groups):
-        gk, ak = g[groups == key], (a * g)[groups == key]
-        idx = rng.integers(len(gk), size=(replicates, len(gk)))
-        success += gk[idx].sum(1)
-        adg_sum += ak[idx].sum(1)
-    n = len(g)
-    values = {"GSR": success / n, "AADG": adg_sum / n}
-    values["F"] = alpha * values["GSR"] + (1 - alpha) * values["AADG"]
-    tail = (1 - level) / 2 * 100
-    return {k: (float(np.percentile(v, tail)), float(np.percentile(v, 100 - tail))) for k, v in values.items()}
 
 
 def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> SummaryTable:
@@ -82,11 +56,12 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
             "seeds": float(len(np.unique(seeds))),
             "disturbance_mm": float(group["disturbance_mean_mm"].mean()) if "disturbance_mean_mm" in group else np.nan,
         }
-        for metric, (lo, hi) in bootstrap_ci(g, a, seeds, alpha).items():
-            cell[f"{metric}_lo"], cell[f"{metric}_hi"] = lo, hi
+        strata = [Attempts(g[seeds == k], a[seeds == k]) for k in np.unique(seeds)]
+        for metric in WITH_CI:
+            cell[f"{metric}_lo"], cell[f"{metric}_hi"] = interval(metric, strata, alpha)
         cells[(method, scenario)] = cell
     present = {m for m, _ in cells}
-    methods = tuple(sorted(present, key=lambda m: (_rank(m), m)))
+    methods = tuple(sorted(present, key=lambda m: (method_rank(m), m)))
     scenarios = tuple(s for s in SCENARIOS if any(sc == s for _, sc in cells))
     norms = tuple(sorted(chosen["deg_norm"].unique())) if len(chosen) else ()
     return SummaryTable(objects, norms, methods, scenarios, cells, alpha)
@@ -100,11 +75,13 @@ def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
     shares = shares.reindex(columns=[o for o in OUTCOMES if o in shares.columns])
     shares["n"] = chosen.groupby([key, "scenario"]).size()
     shares.index.names = ["method", "scenario"]
-    order = sorted(shares.index, key=lambda i: (_rank(i[0]), i[0], SCENARIOS.index(i[1]) if i[1] in SCENARIOS else 9))
+    order = sorted(
+        shares.index, key=lambda i: (method_rank(i[0]), i[0], SCENARIOS.index(i[1]) if i[1] in SCENARIOS else 9)
+    )
     return shares.loc[order]
 
 
-def _rank(label: str) -> int:
+def method_rank(label: str) -> int:
     """Position of a method (or a learned method's label, 'fagl-lite-quick-d1') in the paper's order."""
     name = label.split("-")[0]
     return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)

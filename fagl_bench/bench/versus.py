@@ -1,0 +1,86 @@
+"""`fagl-bench table --versus fagl`: one method against each peer, per scenario and object set.
+
+For every metric, the difference (reference minus peer) over the pooled attempts with its
+stratified interval (`bench/stats.py`), and the probability of improvement over the seeds' own
+scores. A difference is called a finding only when its interval excludes 0 and both sides stand on
+at least MIN_SEEDS seeds; otherwise the cell reads "within noise" (or names the missing seeds).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from fagl_bench.bench.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
+from fagl_bench.bench.tables import method_rank, paper_label
+from fagl_bench.errors import FaglError
+from fagl_bench.sim.scenes import SCENARIOS
+
+MIN_SEEDS = 3
+
+
+def strata(group: pd.DataFrame) -> list[Attempts]:
+    return [Attempts(s["g"].to_numpy(bool), s["adg"].to_numpy(float)) for _, s in group.groupby("seed")]
+
+
+def reference_label(rows: pd.DataFrame, reference: str) -> str:
+    """The label `reference` names: itself, or the one Table I/II row of that method."""
+    labels = sorted(rows["label"].unique())
+    if reference in labels:
+        return reference
+    matches = [label for label in labels if paper_label(label) == reference]
+    if len(matches) != 1:
+        held = ", ".join(labels) or "no runs"
+        which = "no stored run of" if not matches else "several stored labels of"
+        raise FaglError(f"--versus '{reference}': {which} it; name one label ({held})")
+    return matches[0]
+
+
+def compare(rows: pd.DataFrame, reference: str = "fagl", objects: str = "seen", alpha: float = 0.5) -> pd.DataFrame:
+    """One row per (peer, scenario): seeds on each side and, per metric, the difference with its
+    interval, P(reference > peer) and the verdict."""
+    rows = rows[rows["objects"] == objects]
+    ours = reference_label(rows, reference)
+    out = []
+    peers = sorted((label for label in rows["label"].unique() if label != ours and paper_label(label)), key=method_rank)
+    for peer in peers:
+        for scenario in SCENARIOS:
+            x = strata(rows[(rows["label"] == ours) & (rows["scenario"] == scenario)])
+            y = strata(rows[(rows["label"] == peer) & (rows["scenario"] == scenario)])
+            if not x or not y:
+                continue
+            entry = {"reference": ours, "peer": peer, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            for metric in METRICS:
+                delta, lo, hi = difference(metric, x, y, alpha)
+                p = probability_of_improvement(seed_scores(metric, x, alpha), seed_scores(metric, y, alpha))
+                entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi, f"P({metric})": p})
+                entry[f"{metric} verdict"] = verdict(lo, hi, min(len(x), len(y)))
+            out.append(entry)
+    return pd.DataFrame(out)
+
+
+def verdict(lo: float, hi: float, seeds: int) -> str:
+    if np.isnan(lo) or np.isnan(hi) or lo <= 0 <= hi:
+        return "within noise"
+    if seeds < MIN_SEEDS:
+        return f"{'better' if lo > 0 else 'worse'}? ({seeds} seed{'s' if seeds > 1 else ''})"
+    return "better" if lo > 0 else "worse"
+
+
+def to_markdown(table: pd.DataFrame, metrics=("GSR", "AADG", "F", "AADG|g=1")) -> str:
+    """The comparison as Markdown: 'difference [interval] (P), verdict' per metric."""
+    if table.empty:
+        return "(nothing to compare)"
+    header = "| peer | scenario | seeds | " + " | ".join(f"d{m} [95 %] (P)" for m in metrics) + " |"
+    lines = [f"{table['reference'].iloc[0]} minus each peer", "", header, "|---|---|---|" + "---|" * len(metrics)]
+    for _, r in table.iterrows():
+        cells = [format_difference(r, m) for m in metrics]
+        lines.append(f"| {r['peer']} | {r['scenario']} | {r['seeds']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def format_difference(r, metric: str) -> str:
+    if pd.isna(r[metric]):
+        return "-"
+    word = r[f"{metric} verdict"]
+    return f"{r[metric]:+.2f} [{r[f'{metric}_lo']:+.2f}, {r[f'{metric}_hi']:+.2f}] ({r[f'P({metric})']:.2f}) {word}"
