@@ -120,6 +120,8 @@ def run(
     profile: opt.ProfileOption = "quick",
     delta: opt.DeltaOption = 1.0,
     explore: opt.ExploreOption = "parts",
+    inputs: opt.InputsOption = "rgbd",
+    feedback: opt.FeedbackOption = "adg",
     workers: opt.WorkersOption = 1,
     ray: opt.RayOption = None,
     seeds: opt.SeedsOption = 1,
@@ -135,7 +137,8 @@ def run(
 
     if seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta, explore=explore)
+    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
+    options.update(explore=explore, inputs=inputs, feedback=feedback)
     for k in range(seed, seed + seeds):
         config = EvalConfig(method, scenario, objects, attempts, k, **options)
         _run(config, results, force, workers, ray, wait, device)
@@ -212,7 +215,8 @@ def table(
 def ablate(
     delta: Annotated[
         list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
-    ],
+    ] = [],  # noqa: B006
+    component: opt.ComponentOption = [],  # noqa: B006
     scenario: Annotated[list[str], typer.Option(help="Scenarios (default: all three).")] = [],  # noqa: B006
     objects: opt.ObjectsOption = "seen",
     attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
@@ -224,24 +228,27 @@ def ablate(
     workers: opt.WorkersOption = 1,
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
 ) -> None:
-    """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C."""
+    """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C;
+    or, with --component, the grid of FAGL's components switched off and what each carries."""
     from fagl_bench.bench import ablation
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label
-    from fagl_bench.render import summary_table
+    from fagl_bench.render import print_effects, summary_table
 
-    configs = ablation.plan(delta, scenario, objects, attempts, seed, seeds, net, profile)
+    configs = ablation.plan_either(delta, component, scenario, objects, attempts, seed, seeds, net, profile)
     for config in configs:
         _run(config, results, workers=workers)
     summary = ablation.summary(results, configs)
-    reference = paper_cells(summary.objects, ablation=True) if paper else None
-    summary_table(summary, "Table III", reference, ablation_label)
+    reference = paper_cells(summary.objects, ablation=True) if paper and delta else None
+    summary_table(summary, "Table III" if delta else "FAGL's components", reference, ablation_label)
+    if component:
+        print_effects(ablation.component_effects(ablation.grid_rows(results, configs)))
 
 
 @command
 def reproduce(
     profile: opt.ProfileOption = "quick",
-    seeds: opt.SeedsOption = 1,
+    seeds: opt.SeedsOption = 3,
     attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
     net: opt.NetOption = "lite",
     results: opt.ResultsOption = Path("results"),
@@ -252,18 +259,15 @@ def reproduce(
     method: Annotated[list[str], typer.Option(help="Only these methods (repeat; default: all).")] = [],  # noqa: B006
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
-    """The whole study: every method trained and evaluated on every scenario and object set, the
-    ablation, the three tables and the figures. Resumable: run it again to go on."""
+    """The whole study: every method trained and evaluated on every scenario and object set at 3
+    seeds, both ablations, the tables, FAGL against each peer, the figures. Resumable: run it again."""
     from fagl_bench.bench import study
-    from fagl_bench.render import print_study, print_study_plan
+    from fagl_bench.render import print_study, print_study_plan, report
 
     jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray, explore)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
-
-    def report(what: str, seconds_left: float) -> None:
-        console.print(f"{what}: about {seconds_left / 60:.0f} min left", highlight=False)
 
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
     wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
@@ -300,6 +304,8 @@ def train(
     grasps: Annotated[Optional[int], typer.Option(help="Override the budget (per stage).")] = None,  # noqa: UP045
     delta: opt.DeltaOption = 1.0,
     explore: opt.ExploreOption = "parts",
+    inputs: opt.InputsOption = "rgbd",
+    feedback: opt.FeedbackOption = "adg",
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
@@ -316,7 +322,7 @@ def train(
     from fagl_bench.bench.train import train as run_training
     from fagl_bench.render import print_training, train_progress
 
-    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore)
+    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore, inputs, feedback)
     config.validate()  # before the bar is drawn (the results folder is checked as training starts)
     try:
         with train_progress(config) as advance:
@@ -336,12 +342,6 @@ def latency(
 ) -> None:
     """Median and p90 milliseconds per decision (observation in, grasp out)."""
     from fagl_bench.bench.latency import measure_latency
+    from fagl_bench.render import print_latency
 
-    result = measure_latency(method, net=net, calls=calls, device=device)
-    what = f"{method} ({result.net})" if result.net else method
-    console.print(
-        f"{what}: median {result.median_ms:.1f} ms, p90 {result.p90_ms:.1f} ms per decision "
-        f"over {result.calls} calls, {result.threads} threads, {result.device}",
-        highlight=False,
-        soft_wrap=True,  # one line, however narrow the terminal: scripts read it
-    )
+    print_latency(method, measure_latency(method, net=net, calls=calls, device=device))

@@ -6,7 +6,8 @@ the workspace). Its samples are labelled with the augmented feedback R(A_hat, g)
 DEG under its own destruction tolerance C scaled by `delta` (`quality.FeedbackConfig.label`, the
 same call that labels the harness's rows); the harness executes every grasp with RSS, so O^+ and
 DEG exist for each of them. Learning is the Double DQN it shares with ASPN-style
-(`learning/dqn_agent.py`).
+(`learning/dqn_agent.py`). FAGL differs from that twin in exactly two components, each
+switchable for the ablation (`inputs='rgb'`: no depth encoder; `feedback='binary'`: no ADG).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 import torch
 
+from fagl_bench.bench.profiles import FEEDBACKS, INPUTS
 from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
 from fagl_bench.learning.ranet import NETS, RANet
 from fagl_bench.methods import MethodContext
@@ -24,6 +26,8 @@ from fagl_bench.types import Attempt
 
 @dataclass(frozen=True)
 class FaglConfig(DqnAgentConfig):
+    inputs: str = INPUTS[0]  # FAGL's components (docs/design.md 7.19): RA-Net sees RGB-D, or RGB alone ...
+    feedback: str = FEEDBACKS[0]  # ... and its samples carry Eq. 9's feedback, or binary success
     delta: float = 1.0  # scale of the destruction tolerance C during training (Section V-E)
     adg_steps: str = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
     deg_norm: str = FeedbackConfig.deg_norm
@@ -31,7 +35,7 @@ class FaglConfig(DqnAgentConfig):
     e: float = FeedbackConfig.e
 
     @property
-    def feedback(self) -> FeedbackConfig:
+    def labels(self) -> FeedbackConfig:
         return FeedbackConfig(r=self.r, e=self.e, delta=self.delta, steps=self.adg_steps, deg_norm=self.deg_norm)
 
 
@@ -40,13 +44,19 @@ class FaglMethod(DqnAgent):
 
     def __init__(self, context: MethodContext, config: FaglConfig | None = None):
         config = config or FaglConfig()
+        if config.inputs not in INPUTS or config.feedback not in FEEDBACKS:
+            raise ValueError(f"FAGL's inputs are {' or '.join(INPUTS)}, its feedback {' or '.join(FEEDBACKS)}")
         super().__init__(context, config)
-        self.feedback = config.feedback  # its own C x delta (Eq. 8, 9)
+        self.labels = config.labels  # its own C x delta (Eq. 8, 9)
+        self.binary = config.feedback == "binary"
 
     @staticmethod
     def build_net(config) -> torch.nn.Module:
-        return RANet(NETS[config.net])
+        return RANet(NETS[config.net], use_depth=config.inputs == "rgbd")
 
     def label(self, attempt: Attempt) -> float:
-        """The ADG-augmented feedback (Eq. 9) of an attempt under this method's tolerance."""
-        return self.feedback.label(attempt).feedback
+        """The ADG-augmented feedback (Eq. 9) of an attempt under this method's tolerance (with
+        `feedback='binary'`, the ablation: 1 for a success, 0 otherwise)."""
+        if self.binary:
+            return 1.0 if attempt.g else 0.0
+        return self.labels.label(attempt).feedback

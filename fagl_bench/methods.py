@@ -134,16 +134,24 @@ class MethodSpec:
     explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and explore_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
+    components: bool = False  # its inputs and feedback switch for an ablation (FAGL: --inputs, --feedback)
 
     @property
     def learned(self) -> bool:
         return self.config is not None
 
     def make_config(
-        self, net: str = "lite", delta: float = 1.0, epsilon_decay: float | None = None, explore: str | None = None
+        self,
+        net: str = "lite",
+        delta: float = 1.0,
+        epsilon_decay: float | None = None,
+        explore: str | None = None,
+        inputs: str = "rgbd",
+        feedback: str = "adg",
     ):
-        """Its hyperparameters for a net, a tolerance scale, an exploration schedule and where its
-        exploration grasps land ('parts': uniform over the cells that show a part; 'workspace')."""
+        """Its hyperparameters for a net, a tolerance scale, an exploration schedule, where its
+        exploration grasps land ('parts': uniform over the cells that show a part; 'workspace'),
+        and (a method with `components`) its inputs and feedback."""
         if self.config is None:
             raise FaglError(f"'{self.name}' does not learn; it has no training options")
         options: dict = {"net": net}
@@ -153,6 +161,8 @@ class MethodSpec:
             options["epsilon_decay"] = epsilon_decay
         if self.explores and explore is not None:
             options["explore_on_parts"] = explore == "parts"
+        if self.components:
+            options.update(inputs=inputs, feedback=feedback)
         return _load(self.config)(**options)
 
     def make(
@@ -196,7 +206,7 @@ register(MethodSpec(
 register(MethodSpec(
     "fagl", "fagl_bench.fagl:FaglMethod",
     "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
-    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True,
+    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True, components=True,
 ))
 register(MethodSpec(
     "vgl", "baselines.vgl:VglMethod",

@@ -39,3 +39,12 @@ ExploreOption = Annotated[
 WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
 ]
+InputsOption = Annotated[
+    str, typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; an ablation).")
+]
+FeedbackOption = Annotated[
+    str, typer.Option(help="FAGL's feedback: adg (Eq. 9) or binary (1 for a success, 0 otherwise; an ablation).")
+]
+ComponentOption = Annotated[
+    list[str], typer.Option(help="Switch off FAGL's inputs and/or feedback (repeat): train and evaluate the grid.")
+]

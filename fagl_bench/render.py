@@ -145,6 +145,29 @@ def print_versus(table, fmt: str) -> None:
     wide(240).print(out)
 
 
+def print_effects(effects) -> None:
+    """What each of FAGL's components carries: FAGL minus FAGL without it."""
+    from fagl_bench.bench.versus import format_difference
+
+    out = Table(title="FAGL minus FAGL without the component: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
+    for column in ("component", "scenario", "seeds", "GSR", "AADG", "AADG|g=1"):
+        out.add_column(column, no_wrap=True)
+    for _, r in effects.iterrows():
+        cells = (format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))
+        out.add_row(r["component"], r["scenario"], r["seeds"], *cells)
+    wide(200).print(out)
+
+
+def print_latency(method: str, result) -> None:
+    what = f"{method} ({result.net})" if result.net else method
+    console.print(
+        f"{what}: median {result.median_ms:.1f} ms, p90 {result.p90_ms:.1f} ms per decision "
+        f"over {result.calls} calls, {result.threads} threads, {result.device}",
+        highlight=False,
+        soft_wrap=True,  # one line, however narrow the terminal: scripts read it
+    )
+
+
 def print_outcomes(shares, fmt: str) -> None:
     """`table --by outcome` in the format asked for."""
     from fagl_bench.bench.tables import outcomes_markdown
@@ -226,7 +249,20 @@ def print_study_plan(jobs, results, workers: int, what: str) -> None:
 
     left = study.remaining_s(jobs, results, workers=workers)
     todo = sum(not study.job_done(j, results) for j in jobs)
+    out = Table(box=box.SIMPLE_HEAD)
+    for column in ("method as tabled", "seeds", "trainings", "evaluations"):
+        out.add_column(column, no_wrap=True)
+    for label, group in study.by_label(jobs).items():
+        seeds = sorted({j.config.seed for j in group})
+        trainings, evaluations = (sum(j.kind == kind for j in group) for kind in ("train", "evaluate"))
+        out.add_row(label, ", ".join(map(str, seeds)), str(trainings), str(evaluations))
+    console.print(out)
     console.print(f"{what}: {len(jobs)} jobs, {todo} to run, about {left / 60:.0f} min on 2 cores", highlight=False)
+
+
+def report(what: str, seconds_left: float) -> None:
+    """A study's progress line."""
+    console.print(f"{what}: about {seconds_left / 60:.0f} min left", highlight=False)
 
 
 def print_study(wall_s: float, folder) -> None:

@@ -47,8 +47,8 @@ def test_a_checkpoint_records_its_device_and_loads_on_the_cpu(tmp_path):
 @pytest.mark.slow
 def test_reproduce_on_ray_gives_the_tables_of_local_workers(tmp_path):
     pytest.importorskip("ray")
-    args = ["reproduce", "--profile", "smoke", "--attempts", "2", "--method", "aspn", "--method", "fcgqcnn"]
-    args += ["--workers", "2"]
+    args = ["reproduce", "--profile", "smoke", "--seeds", "1", "--attempts", "2", "--workers", "2"]
+    args += ["--method", "aspn", "--method", "fcgqcnn"]
     local = CliRunner().invoke(app, [*args, "--results", str(tmp_path / "local")])
     assert local.exit_code == 0, local.output
     try:

@@ -48,3 +48,20 @@ def test_probability_of_improvement():
     assert probability_of_improvement([0.6], [0.6, 0.4]) == 0.75  # a tie counts one half
     scores = seed_scores("GSR", [seed(50), seed(70)])
     assert list(scores) == [0.5, 0.7]
+
+
+def test_learning_curve_bands_are_the_t_interval_of_the_seeds_mean():
+    from fagl_bench.bench.figures import curve_groups, seed_band
+
+    mean, lo, hi = seed_band([np.zeros(6), np.full(5, 2.0)])  # cut to the shorter run
+    assert len(mean) == 5 and np.allclose(mean, 1.0)
+    assert np.allclose(hi - mean, 12.706 * np.sqrt(2) / np.sqrt(2), atol=0.01)  # t(0.975, 1) sd / sqrt(n)
+    assert np.array_equal(*seed_band([np.arange(3.0)])[:2])  # one seed: no band
+    import pandas as pd
+
+    logs = {f"fagl__quick__lite__delta1__parts__seed{k}": pd.DataFrame({"g": [True]}) for k in range(3)}
+    logs["vgl__quick__lite__delta1__parts__seed0"] = pd.DataFrame({"g": [False]})
+    assert {k: len(v) for k, v in curve_groups(logs).items()} == {
+        "fagl__quick__lite__delta1__parts": 3,
+        "vgl__quick__lite__delta1__parts": 1,
+    }

@@ -18,8 +18,12 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert sorted({(t.config.method, t.config.delta) for t in trains}) == [
         ("ain", 1.0), ("aspn", 1.0), ("fagl", 0.5), ("fagl", 1.0), ("fagl", 2.0), ("fcgqcnn", 1.0), ("vgl", 1.0),
     ]  # fmt: skip
-    assert len(evals) == 7 * 3 * 2 + 2 * 3  # seven methods x scenarios x object sets, and Table III
-    assert {c.objects for c in evals if c.delta != 1.0} == {"seen"}
+    grid = {(t.config.inputs, t.config.feedback) for t in trains if t.config.method == "fagl"}
+    assert grid == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}  # the components
+    assert len(trains) == 5 + 2 + 3  # every learned method, Table III's deltas, the component grid
+    # seven methods x scenarios x object sets, then Table III and the components on seen workpieces
+    assert len(evals) == 7 * 3 * 2 + 2 * 3 + 3 * 3
+    assert {c.objects for c in evals if c.delta != 1.0 or c.inputs != "rgbd" or c.feedback != "adg"} == {"seen"}
     assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
     # a training precedes the evaluations of its checkpoint
     order = [j.name for j in jobs]
@@ -64,13 +68,18 @@ def test_outputs_are_the_three_tables_and_the_figures(stored):
     folder = study.write_outputs(stored, "quick", "lite", seeds=1)
     table = (folder / "table_I.md").read_text()
     assert "| random |" in table and "| oracle |" in table
-    for name in ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_validation.png", "learning_curves.png"):
+    names = ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_validation.png", "learning_curves_blocks.png")
+    for name in names:
         assert (folder / name).exists(), name
 
 
 def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path):
-    result = runner.invoke(app, ["reproduce", "--profile", "paper", "--dry-run", "--results", str(tmp_path)])
-    assert result.exit_code == 0 and "55 jobs, 55 to run, about" in result.output
+    args = ["reproduce", "--profile", "quick", "--dry-run", "--results", str(tmp_path)]
+    result = runner.invoke(app, args, env={"COLUMNS": "200"})
+    assert result.exit_code == 0 and "201 jobs, 201 to run, about" in result.output  # 3 seeds by default
+    lines = {line.split()[0]: line.split()[1:] for line in result.output.splitlines() if line.strip()}
+    for label in ("vgl-lite-quick-d1", "fagl-lite-quick-d1", "fagl-lite-quick-d1-rgb", "fagl-lite-quick-d1-rgb-binary"):
+        assert lines[label][:4] == ["0,", "1,", "2", "3"], label  # seeds 0-2, one training each
 
 
 def test_plot_draws_every_figure(stored, tmp_path):
@@ -79,7 +88,7 @@ def test_plot_draws_every_figure(stored, tmp_path):
     )
     assert result.exit_code == 0, result.output
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"metrics_seen.png", "deg_validation_seen.png", "learning_curves.png"} <= names
+    assert {"metrics_seen.png", "deg_validation_seen.png", "learning_curves_blocks.png"} <= names
     assert any(n.startswith("fig5_oracle_single_") for n in names)
     bad = runner.invoke(app, ["plot", "--kind", "pie", "--results", str(stored)])
     assert bad.exit_code == 1 and "unknown --kind" in bad.output

@@ -1,6 +1,5 @@
 """Tables from stored rows: seeds, outcomes, the paper's values, the ablation's input."""
 
-import numpy as np
 import pandas as pd
 import pytest
 from typer.testing import CliRunner

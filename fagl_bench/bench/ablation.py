@@ -1,13 +1,22 @@
-"""Table III, the destruction-tolerance ablation: FAGL trained with C scaled by each delta (and by
-1), every model evaluated under the base C (Section V-E)."""
+"""FAGL's ablations. Table III, the destruction-tolerance ablation: FAGL trained with C scaled by
+each delta (and by 1), every model evaluated under the base C (Section V-E). The component
+ablation (docs/design.md 7.19): FAGL with its depth encoder and its ADG feedback each switched
+off (`inputs` rgbd|rgb, `feedback` adg|binary), the grid trained and evaluated alike, and the
+effect of each component with its interval."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
+import pandas as pd
+
 from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.profiles import FEEDBACKS, INPUTS
+from fagl_bench.bench.stats import METRICS, difference
 from fagl_bench.bench.tables import SummaryTable, object_set_name, stored_rows, summarize
+from fagl_bench.bench.versus import format_difference, strata, verdict
 from fagl_bench.errors import FaglError
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -47,10 +56,98 @@ def plan(
     return configs
 
 
-def summary(results: Path, configs: list[EvalConfig]) -> SummaryTable:
-    """Table III from the stored rows of exactly these evaluations."""
+COMPONENTS = {"inputs": INPUTS, "feedback": FEEDBACKS}  # FAGL's value first, then the one switched off
+
+
+def component_grid(components: list[str]) -> list[dict[str, str]]:
+    """Every combination of the named components' values (the others at FAGL's), FAGL first."""
+    for name in components:
+        if name not in COMPONENTS:
+            raise FaglError(f"unknown --component '{name}': choose {' or '.join(COMPONENTS)}")
+    chosen = [name for name in COMPONENTS if name in components]
+    return [dict(zip(chosen, values)) for values in itertools.product(*(COMPONENTS[n] for n in chosen))]
+
+
+def plan_components(
+    components: list[str],
+    scenarios: list[str] | None = None,
+    objects: str = "seen",
+    attempts: int = 30,
+    seed: int = 0,
+    seeds: int = 1,
+    net: str = "lite",
+    profile: str = "quick",
+) -> list[EvalConfig]:
+    """The evaluations of the component grid, validated: FAGL as published first."""
+    if seeds < 1:
+        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    configs = [
+        EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, **values)
+        for values in component_grid(components)
+        for s in scenarios or SCENARIOS
+        for k in range(seed, seed + seeds)
+    ]
+    for config in configs:
+        config.validate()
+    return configs
+
+
+def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
+    """What each component carries: FAGL minus FAGL with that component switched off (the other
+    as published), per scenario and metric, from FAGL's rows at one delta (their `inputs` and
+    `feedback_kind` columns), with the stratified interval and the verdict."""
+    published = {name: values[0] for name, values in COMPONENTS.items()}
+    column = {"inputs": "inputs", "feedback": "feedback_kind"}
+
+    def variant(**switched) -> pd.DataFrame:
+        wanted = {**published, **switched}
+        keep = pd.Series(True, index=rows.index)
+        for name, value in wanted.items():
+            keep &= rows[column[name]] == value
+        return rows[keep]
+
+    full, out = variant(), []
+    for name, (on, off) in COMPONENTS.items():
+        ablated = variant(**{name: off})
+        for scenario in [s for s in SCENARIOS if s in set(ablated["scenario"])]:
+            x = strata(full[full["scenario"] == scenario])
+            y = strata(ablated[ablated["scenario"] == scenario])
+            if not x or not y:
+                continue
+            entry = {"component": f"{name}: {on} - {off}", "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            for metric in METRICS:
+                delta, lo, hi = difference(metric, x, y)
+                entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi})
+                entry[f"{metric} verdict"] = verdict(lo, hi, min(len(x), len(y)))
+            out.append(entry)
+    return pd.DataFrame(out)
+
+
+def effects_markdown(effects: pd.DataFrame) -> str:
+    """The component effects as Markdown, one row per component and scenario."""
+    if effects.empty:
+        return "(no component ablation stored)"
+    header = "| component | scenario | seeds | dGSR [95 %] | dAADG [95 %] | dAADG\\|g=1 [95 %] |"
+    lines = [header, "|---|---|---|---|---|---|"]
+    for _, r in effects.iterrows():
+        cells = " | ".join(format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))
+        lines.append(f"| {r['component']} | {r['scenario']} | {r['seeds']} | {cells} |")
+    return "\n".join(lines)
+
+
+def grid_rows(results: Path, configs: list[EvalConfig]) -> pd.DataFrame:
+    """The stored rows of exactly these evaluations."""
     rows = stored_rows(results)
-    labels = {c.label for c in configs}
-    seeds = {c.seed for c in configs}
-    rows = rows[rows["label"].isin(labels) & rows["seed"].isin(seeds)]
-    return summarize(rows, object_set_name(configs[0].objects))
+    return rows[rows["label"].isin({c.label for c in configs}) & rows["seed"].isin({c.seed for c in configs})]
+
+
+def plan_either(deltas: list[str], components: list[str], *args) -> list[EvalConfig]:
+    """`ablate`: the tolerance ablation (--delta) or the component grid (--component), not both."""
+    if bool(deltas) == bool(components):
+        raise FaglError("ablate needs --delta (Table III) or --component (FAGL's components), not both")
+    return plan(deltas, *args) if deltas else plan_components(components, *args)
+
+
+def summary(results: Path, configs: list[EvalConfig]) -> SummaryTable:
+    """Table III (or the component grid) from the stored rows of exactly these evaluations."""
+    return summarize(grid_rows(results, configs), object_set_name(configs[0].objects))

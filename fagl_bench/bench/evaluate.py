@@ -19,7 +19,7 @@ from pathlib import Path
 
 from fagl_bench import __version__
 from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.bench.profiles import TrainConfig, check_explore
+from fagl_bench.bench.profiles import TrainConfig, check_components, check_explore, components_suffix
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import Method, method_spec
@@ -48,6 +48,8 @@ class EvalConfig:
     net: str = "lite"
     delta: float = 1.0  # learned methods: the tolerance scale they were trained with
     explore: str = "parts"  # learned methods that explore: where their exploration grasps landed
+    inputs: str = "rgbd"  # FAGL's components (docs/design.md 7.19), as it was trained
+    feedback: str = "adg"
 
     def validate(self) -> None:
         method_spec(self.method)
@@ -59,6 +61,7 @@ class EvalConfig:
         if self.deg_norm not in DEG_NORMS:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
         check_explore(self.explore, self.method if self.learned else None)
+        check_components(self.inputs, self.feedback, self.method)
 
     @property
     def learned(self) -> bool:
@@ -70,7 +73,8 @@ class EvalConfig:
         if not self.learned:
             return self.method
         workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
-        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}"
+        parts = components_suffix(self.inputs, self.feedback, "-")  # FAGL as published is unmarked
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{parts}"
 
     @property
     def run_id(self) -> str:
@@ -84,7 +88,10 @@ class EvalConfig:
 
     def train_config(self) -> TrainConfig:
         c = self
-        return TrainConfig(c.method, c.profile, delta=c.delta, net=c.net, seed=c.seed, explore=c.explore)
+        return TrainConfig(
+            c.method, c.profile, delta=c.delta, net=c.net, seed=c.seed, explore=c.explore, inputs=c.inputs,
+            feedback=c.feedback,
+        )  # fmt: skip
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
@@ -99,6 +106,8 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "net": config.net if config.learned else "",
         "profile": config.profile if config.learned else "",
         "delta": config.delta if config.learned else None,
+        "inputs": config.inputs if config.learned else "",
+        "feedback_kind": config.feedback if config.learned else "",
         "scenario": config.scenario,
         "objects": config.objects,
         "seed": config.seed,

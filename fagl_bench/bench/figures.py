@@ -7,6 +7,7 @@ for the purpose in a fresh world; nothing is typed in.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -101,24 +102,68 @@ def deg_validation(
     return _save(fig, path)
 
 
-def learning_curves(logs: dict[str, pd.DataFrame], path: Path, window: int = 50) -> Path:
-    """Running GSR of the training grasps, one line per trained method."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+def curve_groups(logs: dict[str, pd.DataFrame]) -> dict[str, list[pd.DataFrame]]:
+    """Training logs grouped by their run id without the seed: one group per trained configuration."""
+    groups: dict[str, list[pd.DataFrame]] = {}
     for name, log in sorted(logs.items()):
-        if log.empty:
-            continue
-        ax.plot(log["grasp"], log["g"].astype(float).rolling(window, min_periods=1).mean(), label=name)
-    ax.set_xlabel("training grasp")
-    ax.set_ylabel(f"GSR (running {window})")
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
-    else:
-        ax.text(0.5, 0.5, "no training logs", ha="center", transform=ax.transAxes)
-    fig.tight_layout()
-    return _save(fig, path)
+        if not log.empty:
+            groups.setdefault(re.sub(r"__seed\d+$", "", name), []).append(log)
+    return groups
+
+
+def seed_band(series: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean across seeds and its 95 % t interval (no band for a single seed), on the shortest length."""
+    from scipy.stats import t
+
+    n = min(len(s) for s in series)
+    stacked = np.vstack([s[:n] for s in series])
+    mean = stacked.mean(axis=0)
+    if len(series) < 2:
+        return mean, mean, mean
+    half = t.ppf(0.975, len(series) - 1) * stacked.std(axis=0, ddof=1) / np.sqrt(len(series))
+    return mean, mean - half, mean + half
+
+
+def learning_curves(logs: dict[str, pd.DataFrame], folder: Path, window: int = 50) -> list[Path]:
+    """One figure per object stage: the running GSR of the greedy training grasps and the running
+    mean feedback (each method's own labels) per trained configuration, mean across its seeds with
+    the 95 % interval as a band. Returns the figures written."""
+    plt = _pyplot()
+    groups = curve_groups(logs)
+    stages = list(dict.fromkeys(stage for runs in groups.values() for log in runs for stage in log["stage"]))
+    written = []
+    for stage in stages or ["blocks"]:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), dpi=110)
+        for name, runs in groups.items():
+            greedy, feedback = [], []
+            for log in runs:
+                part = log[log["stage"] == stage]
+                if part.empty:
+                    continue
+                ok = part["g"].astype(float).where(~part["explored"].astype(bool))  # exploration left out
+                greedy.append(ok.rolling(window, min_periods=1).mean().ffill().fillna(0.0).to_numpy())
+                feedback.append(part["feedback"].rolling(window, min_periods=1).mean().to_numpy())
+            if not greedy:
+                continue
+            label = f"{name} ({len(greedy)} seed{'s' if len(greedy) > 1 else ''})"
+            for ax, series in zip(axes, (greedy, feedback)):
+                mean, lo, hi = seed_band(series)
+                line = ax.plot(np.arange(1, len(mean) + 1), mean, label=label)[0]
+                ax.fill_between(np.arange(1, len(mean) + 1), lo, hi, color=line.get_color(), alpha=0.2)
+        axes[0].set_ylabel(f"GSR of greedy grasps (running {window})")
+        axes[0].set_ylim(0, 1)
+        axes[1].set_ylabel(f"mean feedback (running {window}, each method's labels)")
+        for ax in axes:
+            ax.set_xlabel(f"training grasp in the {stage} stage")
+            ax.grid(alpha=0.3)
+        if axes[0].get_legend_handles_labels()[0]:
+            axes[0].legend(fontsize=6)
+        else:
+            axes[0].text(0.5, 0.5, "no training logs", ha="center", transform=axes[0].transAxes)
+        fig.suptitle(f"training on {stage}: mean across seeds, band = 95 % interval of the mean")
+        fig.tight_layout()
+        written.append(_save(fig, Path(folder) / f"learning_curves_{stage}.png"))
+    return written
 
 
 def training_curve(log: pd.DataFrame, path: Path, title: str, window: int = 50) -> Path | None:

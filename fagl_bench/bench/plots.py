@@ -39,7 +39,7 @@ def make_plots(
     if "deg" in chosen:
         written.append(deg_figure(rows[rows["objects"] == name], out / f"deg_validation_{name}.png"))
     if "curves" in chosen:
-        written.append(Figure(figures.learning_curves(training_logs(results), out / "learning_curves.png")))
+        written += [Figure(path) for path in figures.learning_curves(training_logs(results), out)]
     if "fig5" in chosen:
         written.append(Figure(grasp_figure(fig5, scene, results, out)))
     return written

@@ -36,6 +36,8 @@ STAGES = ("blocks", "seen")
 # Where the exploration grasps of the methods that explore land (docs/design.md 7.7): uniform over
 # the cells that show a part (the default), or over the whole workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
+INPUTS = ("rgbd", "rgb")  # FAGL's components (docs/design.md 7.19): RA-Net's inputs ...
+FEEDBACKS = ("adg", "binary")  # ... and its samples' labels; the first of each is FAGL as published
 # The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
 # paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
 # instead of spending half of it on random grasps (docs/design.md 7.6).
@@ -64,6 +66,21 @@ def check_explore(explore: str, method: str | None = None) -> None:
         raise FaglError(f"'{method}' samples its own training grasps (it does not explore); --explore does not apply")
 
 
+def check_components(inputs: str, feedback: str, method: str | None = None) -> None:
+    if inputs not in INPUTS:
+        raise FaglError(f"unknown --inputs '{inputs}': choose {' or '.join(INPUTS)}")
+    if feedback not in FEEDBACKS:
+        raise FaglError(f"unknown --feedback '{feedback}': choose {' or '.join(FEEDBACKS)}")
+    if method is not None and (inputs, feedback) != (INPUTS[0], FEEDBACKS[0]) and not method_spec(method).components:
+        raise FaglError(f"--inputs and --feedback switch FAGL's components; '{method}' has none")
+
+
+def components_suffix(inputs: str, feedback: str, sep: str) -> str:
+    """'' for FAGL as published; else the switched components, as run ids and labels name them."""
+    switched = [value for value, default in ((inputs, INPUTS[0]), (feedback, FEEDBACKS[0])) if value != default]
+    return "".join(sep + value for value in switched)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     method: str = "fagl"
@@ -75,6 +92,8 @@ class TrainConfig:
     seed: int = 0
     checkpoint_every: int = 50
     explore: str = "parts"
+    inputs: str = "rgbd"
+    feedback: str = "adg"
 
     def validate(self) -> None:
         spec = method_spec(self.method)
@@ -91,6 +110,7 @@ class TrainConfig:
             raise FaglError(f"--delta scales a destruction tolerance; '{self.method}' has none")
         check_net(self.net)
         check_explore(self.explore, self.method)
+        check_components(self.inputs, self.feedback, self.method)
         if self.seed < 0:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.checkpoint_every < 1:
@@ -115,11 +135,14 @@ class TrainConfig:
         grasps = f"_{self.grasps}" if self.grasps else ""
         explore = f"__{self.explore}" if method_spec(self.method).explores else ""
         budget = f"{self.profile}{stage}{grasps}"
-        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}__seed{self.seed}"
+        parts = components_suffix(self.inputs, self.feedback, "__")
+        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{parts}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):
         """The method as this run trains it: its config for the net, delta and profile; its
         networks on `device` (an execution setting, like the thread count: not part of the run)."""
         spec = method_spec(self.method)
-        config = spec.make_config(self.net, self.delta, EPSILON_DECAY[self.profile], self.explore)
+        config = spec.make_config(
+            self.net, self.delta, EPSILON_DECAY[self.profile], self.explore, self.inputs, self.feedback
+        )
         return spec.make(self.seed, config, world, device)

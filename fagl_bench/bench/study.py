@@ -99,17 +99,40 @@ def plan(
         for name, spec in REGISTRY.items():
             if methods and name not in methods:
                 continue
-            deltas = (1.0, *ABLATION_DELTAS) if name == "fagl" else (1.0,)
             where = explore if spec.explores else "parts"
-            for delta in deltas:
+            for variant in variants(name):
                 if spec.learned:
-                    config = TrainConfig(name, profile, delta=delta, net=net, seed=seed, explore=where)
+                    config = TrainConfig(name, profile, net=net, seed=seed, explore=where, **variant)
                     jobs.append(Job("train", config))
-                for objects in OBJECT_SETS if delta == 1.0 else ("seen",):
+                for objects in OBJECT_SETS if variant == {} else ("seen",):
                     for scenario in SCENARIOS:
-                        options = dict(profile=profile, net=net, delta=delta, explore=where)
+                        options = dict(profile=profile, net=net, explore=where, **variant)
                         jobs.append(Job("evaluate", EvalConfig(name, scenario, objects, attempts, seed, **options)))
     return jobs
+
+
+def variants(method: str) -> list[dict]:
+    """The trainings of a method in the study: as published ({}), and for FAGL also Table III's
+    tolerances and the grid of its components switched off (seen workpieces only)."""
+    if method != "fagl":
+        return [{}]
+    from fagl_bench.bench.ablation import component_grid
+
+    grid = component_grid(["inputs", "feedback"])[1:]  # the first is FAGL as published
+    return [{}, *({"delta": d} for d in ABLATION_DELTAS), *grid]
+
+
+def by_label(jobs: list[Job]) -> dict[str, list[Job]]:
+    """The jobs grouped by the table label of what they train or evaluate, in plan order."""
+    groups: dict[str, list[Job]] = {}
+    for job in jobs:
+        config = job.config
+        if job.kind == "train":
+            options = dict(profile=config.profile, net=config.net, delta=config.delta, explore=config.explore)
+            options.update(inputs=config.inputs, feedback=config.feedback)
+            config = EvalConfig(config.method, "single", **options)
+        groups.setdefault(config.label, []).append(job)
+    return groups
 
 
 def job_done(job: Job, results: Path) -> bool:
@@ -237,8 +260,11 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
 
 
 def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
-    """The three tables (Markdown and CSV) and the figures into results/studies/<profile>/."""
+    """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
+    figures into results/studies/<profile>/."""
     from fagl_bench.bench import deg_check, figures, versus
+    from fagl_bench.bench.ablation import component_effects as ablation_effects
+    from fagl_bench.bench.ablation import effects_markdown
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label, outcomes, summarize, to_csv, to_markdown
 
@@ -250,6 +276,9 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         & ((rows["profile"] == profile) | (rows["profile"] == ""))
         & (rows["net"].isin([net, ""]))
     ]
+    published = rows["inputs"].isin(["", "rgbd"]) & rows["feedback_kind"].isin(["", "adg"])
+    components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
+    rows = rows[published]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
     written = {}
     for number, objects in (("I", "seen"), ("II", "unseen")):
@@ -267,9 +296,13 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label) + "\n"
     )
     (folder / "table_III.csv").write_text(to_csv(ablation))
+    grid = summarize(components, "seen")
+    effects = ablation_effects(components[components["objects"] == "seen"])
+    (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
+    (folder / "components.csv").write_text(effects.to_csv(index=False))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
     best = deg_check.validate(base, folder / "deg_validation.png")[0] if "mu_min" in base else None
-    figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder / "learning_curves.png")
+    figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder)
     (folder / "summary.json").write_text(
         json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}, indent=1) + "\n"
     )

@@ -91,7 +91,10 @@ def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
     parts = label.split("-")
-    if len(parts) > 1 and parts[-1].startswith("d") and parts[-1] != "d1":
+    if {"rgb", "binary"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
+        return None
+    tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]
+    if tolerance and tolerance[0] != "d1":
         return None
     return parts[0]
 

@@ -79,8 +79,9 @@ def to_markdown(table: pd.DataFrame, metrics=("GSR", "AADG", "F", "AADG|g=1")) -
     return "\n".join(lines)
 
 
-def format_difference(r, metric: str) -> str:
+def format_difference(r, metric: str, with_p: bool = True) -> str:
+    """'+0.12 [+0.02, +0.22] (0.89) better': the difference, its interval, P(better), the verdict."""
     if pd.isna(r[metric]):
         return "-"
-    word = r[f"{metric} verdict"]
-    return f"{r[metric]:+.2f} [{r[f'{metric}_lo']:+.2f}, {r[f'{metric}_hi']:+.2f}] ({r[f'P({metric})']:.2f}) {word}"
+    p = f" ({r[f'P({metric})']:.2f})" if with_p else ""
+    return f"{r[metric]:+.2f} [{r[f'{metric}_lo']:+.2f}, {r[f'{metric}_hi']:+.2f}]{p} {r[f'{metric} verdict']}"

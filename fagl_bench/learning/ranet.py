@@ -50,12 +50,15 @@ def _pair(conv: type[nn.Module], in_ch: int, out_ch: int) -> list[nn.Module]:
 
 
 class RANet(nn.Module):
-    def __init__(self, config: RANetConfig = NETS["lite"]):
+    """With `use_depth=False` (FAGL's input ablation) there is no depth encoder and the fusion
+    sees the colour features alone: the depth heightmap is accepted and ignored."""
+
+    def __init__(self, config: RANetConfig = NETS["lite"], use_depth: bool = True):
         super().__init__()
         self.config = config
         self.color_encoder = resnet(config.depth, 3, config.width, output_stride=8)
-        self.depth_encoder = resnet(config.depth, 1, config.width, output_stride=8)
-        fused_in = self.color_encoder.out_channels + self.depth_encoder.out_channels
+        self.depth_encoder = resnet(config.depth, 1, config.width, output_stride=8) if use_depth else None
+        fused_in = self.color_encoder.out_channels + (self.depth_encoder.out_channels if use_depth else 0)
         f1, f2 = config.fusion
         self.fusion = nn.Sequential(*_pair(nn.Conv2d, fused_in, f1), *_pair(nn.Conv2d, f1, f2))
         d1, d2, d3 = config.decoder
@@ -69,6 +72,8 @@ class RANet(nn.Module):
     def coarse(self, color: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         """Q before the 8x upsample: (B, 18, H / 8, W / 8)."""
         v_sc = self.color_encoder((color - self.color_mean) / self.color_std)
+        if self.depth_encoder is None:
+            return self.head(self.decoder(self.fusion(v_sc)))
         v_sd = self.depth_encoder(depth / DEPTH_SCALE_M)
         v_m = self.fusion(torch.cat([v_sc, v_sd], dim=1))
         return self.head(self.decoder(v_m))

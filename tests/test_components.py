@@ -1,0 +1,69 @@
+"""FAGL's component ablation: --inputs rgbd|rgb and --feedback adg|binary (docs/design.md 7.19)."""
+
+import json
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from fagl_bench.bench.ablation import component_grid, plan_components
+from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.cli import app
+from fagl_bench.errors import FaglError
+from fagl_bench.learning.ranet import NETS, RANet
+
+from .helpers import make_attempt
+from .test_cli import assert_one_line_error
+
+
+def test_rgb_inputs_feed_ranet_no_depth():
+    torch.manual_seed(0)
+    color, depth = torch.rand(1, 3, 64, 64), torch.rand(1, 1, 64, 64) * 0.05
+    rgb = RANet(NETS["lite"], use_depth=False).eval()
+    with torch.no_grad():
+        assert torch.equal(rgb(color, depth), rgb(color, depth * 3 + 0.01))
+        assert rgb.depth_encoder is None
+        rgbd = RANet(NETS["lite"]).eval()
+        assert not torch.equal(rgbd(color, depth), rgbd(color, depth * 3 + 0.01))
+
+
+def test_binary_feedback_labels_success_alone():
+    grid = {(v["inputs"], v["feedback"]) for v in component_grid(["inputs", "feedback"])}
+    assert grid == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}
+    adg = TrainConfig("fagl", "smoke").build()
+    binary = TrainConfig("fagl", "smoke", feedback="binary").build()
+    clean, sloppy = make_attempt(True, deg_union=0.0), make_attempt(True, deg_union=0.8)
+    assert adg.label(clean) == 2.0 and adg.label(sloppy) == 0.5  # Eq. 9
+    assert binary.label(clean) == binary.label(sloppy) == 1.0 and binary.label(make_attempt(False)) == 0.0
+
+
+def test_components_are_fagls_alone_and_named_in_ids_and_labels():
+    assert TrainConfig("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # unchanged as published
+    assert TrainConfig("fagl", inputs="rgb", feedback="binary").run_id.endswith("__parts__rgb__binary__seed0")
+    assert EvalConfig("fagl", "single", inputs="rgb").label == "fagl-lite-quick-d1-rgb"
+    with pytest.raises(FaglError, match="'aspn' has none"):
+        TrainConfig("aspn", feedback="binary").validate()
+    with pytest.raises(FaglError, match="unknown --inputs"):
+        TrainConfig("fagl", inputs="depth").validate()
+    with pytest.raises(FaglError, match="unknown --component"):
+        plan_components(["depth"])
+
+
+@pytest.mark.slow
+def test_the_two_by_two_grid_trains_four_distinct_configurations(tmp_path):
+    args = ["ablate", "--component", "inputs", "--component", "feedback", "--profile", "smoke"]
+    result = CliRunner().invoke(app, [*args, "--scenario", "single", "--attempts", "2", "--results", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    trained = sorted(p.name for p in (tmp_path / "checkpoints").iterdir() if p.is_dir())
+    assert len(trained) == 4 and len(set(trained)) == 4
+    recorded = set()
+    for run in (tmp_path / "runs").iterdir():
+        config = json.loads((run / "manifest.json").read_text())["config"]
+        recorded.add((config["inputs"], config["feedback"]))
+    assert recorded == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}
+    assert "inputs: rgbd - rgb" in result.output and "feedback: adg - binary" in result.output
+
+
+def test_ablate_wants_deltas_or_components():
+    assert_one_line_error(CliRunner().invoke(app, ["ablate"]), "needs --delta")
