@@ -106,7 +106,7 @@ def ablation_label(label: str) -> str:
 
 def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label) -> str:
     metrics = METRICS[:4]
-    header = "| method | " + " | ".join(f"{s} {m}" for s in table.scenarios for m in metrics) + " |"
+    header = "| method | " + " | ".join(f"{s} {md(m)}" for s in table.scenarios for m in metrics) + " |"
     rule = "|---|" + "---:|" * (len(metrics) * len(table.scenarios))
     lines = [header, rule]
     for method in table.methods:
@@ -120,6 +120,11 @@ def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label)
             cells = [format_cell(reference((key(method), s)), m) for s in table.scenarios for m in metrics]
             lines.append(f"| *paper: {key(method)}* | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def md(text: str) -> str:
+    """A cell's text with its pipes escaped (AADG|g=1), so a Markdown table keeps its columns."""
+    return text.replace("|", "\\|")
 
 
 def to_csv(table: SummaryTable) -> str:

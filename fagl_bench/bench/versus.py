@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from fagl_bench.bench.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
-from fagl_bench.bench.tables import method_rank, paper_label
+from fagl_bench.bench.tables import md, method_rank, paper_label
 from fagl_bench.errors import FaglError
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -71,7 +71,7 @@ def to_markdown(table: pd.DataFrame, metrics=("GSR", "AADG", "F", "AADG|g=1")) -
     """The comparison as Markdown: 'difference [interval] (P), verdict' per metric."""
     if table.empty:
         return "(nothing to compare)"
-    header = "| peer | scenario | seeds | " + " | ".join(f"d{m} [95 %] (P)" for m in metrics) + " |"
+    header = "| peer | scenario | seeds | " + " | ".join(f"d{md(m)} [95 %] (P)" for m in metrics) + " |"
     lines = [f"{table['reference'].iloc[0]} minus each peer", "", header, "|---|---|---|" + "---|" * len(metrics)]
     for _, r in table.iterrows():
         cells = [format_difference(r, m) for m in metrics]
