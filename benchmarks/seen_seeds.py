@@ -28,7 +28,9 @@ def main() -> None:
     jobs = [
         job
         for job in plan(args.profile, args.seeds, methods=methods, results=args.results, workers=args.workers)
-        if job.config.delta == 1.0 and (job.kind == "train" or job.config.objects == "seen")
+        if job.config.delta == 1.0
+        and (job.config.inputs, job.config.feedback) == ("rgbd", "adg")  # FAGL as published, no grid
+        and (job.kind == "train" or job.config.objects == "seen")
     ]
     start = time.perf_counter()
     run_study(
@@ -40,10 +42,10 @@ def main() -> None:
     print(f"{len(jobs)} jobs in {(time.perf_counter() - start) / 60:.1f} min")
     rows = ResultStore.open(args.results).all_rows()
     rows = rows[rows["objects"] == "seen"]
-    for (method, scenario), group in rows.groupby(["method", "scenario"], sort=False):
+    for (method, scenario), group in rows.groupby(["label", "scenario"], sort=False):
         per_seed = " ".join(f"{gsr(s['g']):.2f}/{aadg(s['g'], s['adg']):.2f}" for _, s in group.groupby("seed"))
         print(
-            f"{method:8s} {scenario:10s} GSR {gsr(group['g']):.2f} AADG {aadg(group['g'], group['adg']):.2f} "
+            f"{method:20s} {scenario:10s} GSR {gsr(group['g']):.2f} AADG {aadg(group['g'], group['adg']):.2f} "
             f"AADG|g=1 {aadg_success(group['g'], group['adg']):.2f}  per seed (GSR/AADG): {per_seed}"
         )
 

@@ -70,13 +70,15 @@ class Deg:
 
     def value(self, norm: str) -> float:
         """changed / H*W (`hw`, Eq. 1 literally), / the union of foregrounds (`union`), or / the
-        grasped part's footprint (`local`, capped at 1); `-tol` counts only unexplained changes."""
+        grasped part's footprint (`local`); capped at 1 (Eq. 2 needs P in [0, 1]; only `local`
+        can exceed it); `-tol` counts only unexplained changes. A change over an empty
+        denominator reads 1."""
         if norm not in DEG_NORMS:
             raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
         base = norm.removesuffix(TOLERANT)
         changed = self.changed_tol if norm.endswith(TOLERANT) else self.changed
         whole = {"hw": self.size, "union": self.union, "local": self.footprint}[base]
-        return min(changed / whole, 1.0) if whole else 0.0
+        return min(changed / whole, 1.0) if whole else float(changed > 0)
 
     def columns(self) -> dict[str, float]:
         """One row column per normalization: deg_hw, deg_union, ..., deg_local_tol."""

@@ -38,7 +38,7 @@ def test_table_in_three_formats(stored):
     rich = invoke("table", "--results", stored)
     assert rich.exit_code == 0 and "oracle" in rich.output and "random" in rich.output and "GSR" in rich.output
     markdown = invoke("table", "--results", stored, "--format", "markdown")
-    assert markdown.output.startswith("| method | single GSR | single AADG | single F | single AADG|g=1 |")
+    assert markdown.output.startswith("| method | single GSR | single AADG | single F | single AADG\\|g=1 |")
     csv = invoke("table", "--results", stored, "--format", "csv")
     frame = pd.read_csv(__import__("io").StringIO(csv.output))
     rows = pd.concat(pd.read_parquet(p) for p in stored.glob("runs/*/attempts.parquet"))

@@ -65,3 +65,11 @@ def test_learning_curve_bands_are_the_t_interval_of_the_seeds_mean():
         "fagl__quick__lite__delta1__parts": 3,
         "vgl__quick__lite__delta1__parts": 1,
     }
+
+
+def test_a_replicate_without_successes_leaves_aadg_given_success_defined_elsewhere():
+    rare = [Attempts(np.arange(30) < 1, np.full(30, 0.5)), Attempts(np.arange(30) < 2, np.full(30, 0.9))]
+    lo, hi = interval("AADG|g=1", rare)  # many replicates draw no success at all
+    assert 0.5 <= lo <= hi <= 0.9 and np.isfinite([lo, hi]).all()
+    assert np.isnan(interval("AADG|g=1", [seed(0, n=10)])).all()  # no success anywhere: undefined
+    assert probability_of_improvement([0.7, np.nan], [0.5, 0.6]) == 1.0  # the undefined seed has no say

@@ -25,7 +25,7 @@ def rows(method="random", seed=0, n=10, successes=5, scenario="single"):
             "g": [True] * successes + [False] * (n - successes),
             "adg": [0.6] * n,
             "outcome": ["success"] * successes + ["collision"] * (n - successes),
-            "deg_norm": "union",
+            "deg_norm": "local-tol",
             "disturbance_mean_mm": [2.0] * n,
         }
     )
@@ -57,7 +57,7 @@ def test_paper_tables_are_the_printed_values():
 def store(tmp_path):
     s = ResultStore.open(tmp_path)
     frame = pd.concat([rows(seed=0), rows(seed=1, successes=9)])
-    s.write_rows("random__single__seen__seed0__union", frame.to_dict("records"))
+    s.write_rows("random__single__seen__seed0__local-tol", frame.to_dict("records"))
     return tmp_path
 
 
@@ -124,3 +124,20 @@ def test_table_versus(tmp_path):
     assert "| random | single | 3/3 | +0.56 [" in md.output and "(1.00) better" in md.output
     wrong = runner.invoke(app, ["table", "--results", str(tmp_path), "--versus", "vgl"])
     assert_one_line_error(wrong, "no stored run of it")
+
+
+def test_component_rows_are_no_peer_and_other_normalizations_never_pool():
+    from fagl_bench.bench.versus import compare
+
+    frame = study({"fagl": [27, 28, 26], "random": [10, 12, 9]})
+    frame["inputs"] = ["rgbd" if m == "fagl" else "" for m in frame["method"]]
+    frame["feedback_kind"] = ["adg" if m == "fagl" else "" for m in frame["method"]]
+    ablated = study({"fagl": [5, 6, 4]}).assign(label="fagl-lite-quick-d1-rgb", inputs="rgb", feedback_kind="adg")
+    other_norm = study({"random": [30, 30, 30]}).assign(deg_norm="union")
+    frame = pd.concat([frame.assign(deg_norm="local-tol"), ablated.assign(deg_norm="local-tol"), other_norm])
+    table = compare(frame)
+    assert list(table["peer"]) == ["random"]  # neither the ablated FAGL nor the union rows are peers
+    assert table.iloc[0]["GSR"] == pytest.approx((81 - 31) / 90)
+    cells = summarize(frame).cells
+    assert cells[("random", "single")]["GSR"] == pytest.approx(31 / 90)
+    assert cells[("random (union)", "single")]["GSR"] == 1.0

@@ -106,6 +106,8 @@ def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
             keep &= rows[column[name]] == value
         return rows[keep]
 
+    if rows.empty or not {"inputs", "feedback_kind"} <= set(rows):
+        return pd.DataFrame()
     full, out = variant(), []
     for name, (on, off) in COMPONENTS.items():
         ablated = variant(**{name: off})

@@ -30,10 +30,18 @@ TRUTHS = {
 
 
 def with_truth(rows: pd.DataFrame) -> pd.DataFrame:
-    """The successful attempts of rows that carry the truth columns, with the others' summed motion."""
-    if "mu_min" not in rows or rows.empty:
-        return rows.iloc[0:0].assign(others_mm=[])
-    chosen = rows[rows["g"].astype(bool)].copy()
+    """The successful attempts that carry the truth (rows of 0.4.0 on), each once, with the
+    others' summed motion; an error when there are none."""
+    columns = [deg_column(norm) for norm in DEG_NORMS]
+    if rows.empty or not {"mu_min", *columns} <= set(rows):
+        raise FaglError("no stored rows carry DEG under every normalization and mu_min: run some methods at 0.4.0")
+    chosen = rows[rows["g"].astype(bool) & rows["mu_min"].notna()].dropna(subset=columns).copy()
+    if chosen.empty:
+        raise FaglError("no stored success carries the truth columns (mu_min): run some methods at 0.4.0")
+    if "label" not in chosen:
+        chosen["label"] = chosen["method"]
+    # runs that differ only in --deg-norm replayed the same attempts: each counts once here
+    chosen = chosen.drop_duplicates(subset=["label", "scenario", "objects", "seed", "attempt"])
     chosen["others_mm"] = [float(np.sum(m)) for m in chosen["others_moved_mm"]]
     return chosen
 
@@ -72,11 +80,11 @@ def label_distribution(rows: pd.DataFrame, labels: FeedbackConfig | None = None)
 
 
 def aadg_given_success(rows: pd.DataFrame) -> pd.DataFrame:
-    """AADG|g=1 (mean 1 - DEG over the successes) per method, normalization and scenario, and the
+    """AADG|g=1 (mean 1 - DEG over the successes) per table label, normalization and scenario, and the
     paper's AADG / GSR of Table I beside it as `paper-<method>` rows (FAGL and VGL)."""
     chosen = with_truth(rows)
     out = []
-    for method, group in chosen.groupby("method"):
+    for method, group in chosen.groupby("label"):
         for norm in DEG_NORMS:
             entry = {"method": method, "deg_norm": norm}
             for scenario in SCENARIOS:
@@ -111,8 +119,6 @@ def validate(rows: pd.DataFrame, path) -> tuple[str, int]:
     from fagl_bench.bench import figures
 
     spearman = spearman_table(rows)
-    if spearman[list(TRUTHS)].isna().all().all():
-        raise FaglError("no stored successes carry the truth columns (mu_min): run some methods at 0.4.0 first")
     labels = label_distribution(rows)
     figures.deg_validation(spearman, labels, aadg_given_success(rows), TRUTHS, path)
     return best_normalization(spearman, labels), int(spearman.loc[spearman["scenario"] == "all", "n"].iloc[0])

@@ -140,13 +140,18 @@ def learning_curves(logs: dict[str, pd.DataFrame], folder: Path, window: int = 5
                 part = log[log["stage"] == stage]
                 if part.empty:
                     continue
-                ok = part["g"].astype(float).where(~part["explored"].astype(bool))  # exploration left out
-                greedy.append(ok.rolling(window, min_periods=1).mean().ffill().fillna(0.0).to_numpy())
+                explored = part["explored"].astype(bool)
+                if not explored.all():  # a method whose training grasps are all random has no greedy curve
+                    ok = part["g"].astype(float).where(~explored)  # exploration left out
+                    greedy.append(ok.rolling(window, min_periods=1).mean().ffill().fillna(0.0).to_numpy())
                 feedback.append(part["feedback"].rolling(window, min_periods=1).mean().to_numpy())
-            if not greedy:
+            if not feedback:
                 continue
-            label = f"{name} ({len(greedy)} seed{'s' if len(greedy) > 1 else ''})"
+            label = f"{name} ({len(feedback)} seed{'s' if len(feedback) > 1 else ''})"
             for ax, series in zip(axes, (greedy, feedback)):
+                if not series:
+                    ax.plot([], [])  # keep the colours of the two panels in step
+                    continue
                 mean, lo, hi = seed_band(series)
                 line = ax.plot(np.arange(1, len(mean) + 1), mean, label=label)[0]
                 ax.fill_between(np.arange(1, len(mean) + 1), lo, hi, color=line.get_color(), alpha=0.2)
@@ -156,10 +161,10 @@ def learning_curves(logs: dict[str, pd.DataFrame], folder: Path, window: int = 5
         for ax in axes:
             ax.set_xlabel(f"training grasp in the {stage} stage")
             ax.grid(alpha=0.3)
-        if axes[0].get_legend_handles_labels()[0]:
-            axes[0].legend(fontsize=6)
+        if axes[1].get_legend_handles_labels()[0]:
+            axes[1].legend(fontsize=6)
         else:
-            axes[0].text(0.5, 0.5, "no training logs", ha="center", transform=axes[0].transAxes)
+            axes[1].text(0.5, 0.5, "no training logs", ha="center", transform=axes[1].transAxes)
         fig.suptitle(f"training on {stage}: mean across seeds, band = 95 % interval of the mean")
         fig.tight_layout()
         written.append(_save(fig, Path(folder) / f"learning_curves_{stage}.png"))

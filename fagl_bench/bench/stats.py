@@ -80,13 +80,20 @@ def _bootstrap(strata: list[Attempts], statistic: Callable, seed: int) -> tuple[
         value = float(statistic([(s.g, s.a) for s in strata]))
         return value, value
     data = tuple(np.arange(len(strata[k])) for k in moving)
-    with warnings.catch_warnings():  # a cell whose every attempt scores alike has a point interval
+    with warnings.catch_warnings():  # NaN replicates are handled below, where scipy would give up
         warnings.simplefilter("ignore", DegenerateDataWarning)
         result = bootstrap(
             data, on_indices, n_resamples=REPLICATES, confidence_level=LEVEL, method="percentile",
             vectorized=True, paired=False, rng=np.random.default_rng(seed),
         )  # fmt: skip
-    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+    # AADG|g=1 of a replicate that drew no success is undefined: the interval is that of the
+    # replicates where it is defined (all NaN only when no stratum has a success)
+    replicates = np.asarray(result.bootstrap_distribution, float)
+    if np.isnan(replicates).all():
+        return float("nan"), float("nan")
+    tail = (1 - LEVEL) / 2 * 100
+    lo, hi = np.nanpercentile(replicates, [tail, 100 - tail])
+    return float(lo), float(hi)
 
 
 def _pool(samples, name: str, alpha: float):
@@ -116,7 +123,10 @@ def difference(
 def probability_of_improvement(x_scores, y_scores) -> float:
     """P(X > Y): over every pair of a run of X and a run of Y, the share in which X scores
     higher, ties counting one half (the Mann-Whitney U statistic over M x N; rliable's)."""
-    x, y = np.asarray(x_scores, float)[:, None], np.asarray(y_scores, float)[None, :]
+    x, y = np.asarray(x_scores, float), np.asarray(y_scores, float)
+    x, y = x[~np.isnan(x)][:, None], y[~np.isnan(y)][None, :]  # a seed without a defined score has no say
+    if x.size == 0 or y.size == 0:
+        return float("nan")
     return float(((x > y) + 0.5 * (x == y)).mean())
 
 

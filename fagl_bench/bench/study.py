@@ -266,7 +266,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     from fagl_bench.bench.ablation import component_effects as ablation_effects
     from fagl_bench.bench.ablation import effects_markdown
     from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import ablation_label, outcomes, summarize, to_csv, to_markdown
+    from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
 
     folder = Path(results) / "studies" / profile
     folder.mkdir(parents=True, exist_ok=True)
@@ -276,9 +276,8 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         & ((rows["profile"] == profile) | (rows["profile"] == ""))
         & (rows["net"].isin([net, ""]))
     ]
-    published = rows["inputs"].isin(["", "rgbd"]) & rows["feedback_kind"].isin(["", "adg"])
     components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
-    rows = rows[published]
+    rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
     written = {}
     for number, objects in (("I", "seen"), ("II", "unseen")):

@@ -18,6 +18,7 @@ from fagl_bench.bench.stats import Attempts, interval
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.sim.scenes import SCENARIOS
 from fagl_bench.types import OUTCOMES
 
@@ -39,11 +40,30 @@ class SummaryTable:
     alpha: float
 
 
+def table_label(rows: pd.DataFrame) -> pd.Series:
+    """The row of a table each attempt belongs to: its label, with its DEG normalization beside it
+    when that is not the default (ADG under two normalizations never pools into one cell)."""
+    labels = rows["label"] if "label" in rows else rows["method"]
+    if "deg_norm" not in rows:
+        return labels
+    other = rows["deg_norm"].fillna(DEFAULT_DEG_NORM) != DEFAULT_DEG_NORM
+    return labels.where(~other, labels + " (" + rows["deg_norm"].astype(str) + ")")
+
+
+def published(rows: pd.DataFrame) -> pd.Series:
+    """Rows of no component ablation (docs/design.md 7.19): what Tables I-III and the verdict read."""
+    switched = pd.Series(False, index=rows.index)
+    for column, off in (("inputs", "rgb"), ("feedback_kind", "binary")):
+        if column in rows:
+            switched |= rows[column] == off
+    return ~switched
+
+
 def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> SummaryTable:
     chosen = rows[rows["objects"] == objects] if len(rows) else rows
     cells: dict[tuple[str, str], dict[str, float]] = {}
-    key = "label" if "label" in chosen else "method"
-    for (method, scenario), group in chosen.groupby([key, "scenario"]) if len(chosen) else []:
+    keys = table_label(chosen) if len(chosen) else None
+    for (method, scenario), group in chosen.groupby([keys, "scenario"]) if len(chosen) else []:
         g, a = group["g"].to_numpy(bool), group["adg"].to_numpy(float)
         seeds = group["seed"].to_numpy() if "seed" in group else np.zeros(len(group))
         gsr_v, aadg_v = gsr(g), aadg(g, a)
@@ -70,10 +90,10 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
 def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
     """The share of attempts ending in each outcome, per method and scenario (docs/design.md 4.4)."""
     chosen = rows[rows["objects"] == objects]
-    key = "label" if "label" in chosen else "method"
-    shares = pd.crosstab([chosen[key], chosen["scenario"]], chosen["outcome"], normalize="index")
+    keys = table_label(chosen)
+    shares = pd.crosstab([keys, chosen["scenario"]], chosen["outcome"], normalize="index")
     shares = shares.reindex(columns=[o for o in OUTCOMES if o in shares.columns])
-    shares["n"] = chosen.groupby([key, "scenario"]).size()
+    shares["n"] = chosen.groupby([keys, "scenario"]).size()
     shares.index.names = ["method", "scenario"]
     order = sorted(
         shares.index, key=lambda i: (method_rank(i[0]), i[0], SCENARIOS.index(i[1]) if i[1] in SCENARIOS else 9)
@@ -90,7 +110,7 @@ def method_rank(label: str) -> int:
 def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
-    parts = label.split("-")
+    parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
     if {"rgb", "binary"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
         return None
     tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from fagl_bench.bench.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
-from fagl_bench.bench.tables import md, method_rank, paper_label
+from fagl_bench.bench.tables import md, method_rank, paper_label, published, table_label
 from fagl_bench.errors import FaglError
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -38,9 +38,13 @@ def reference_label(rows: pd.DataFrame, reference: str) -> str:
 
 def compare(rows: pd.DataFrame, reference: str = "fagl", objects: str = "seen", alpha: float = 0.5) -> pd.DataFrame:
     """One row per (peer, scenario): seeds on each side and, per metric, the difference with its
-    interval, P(reference > peer) and the verdict."""
-    rows = rows[rows["objects"] == objects]
+    interval, P(reference > peer) and the verdict. Peers are the Table I/II rows under the
+    reference's DEG normalization; component ablations are never peers."""
+    rows = rows[(rows["objects"] == objects) & published(rows)]
+    rows = rows.assign(label=table_label(rows))
     ours = reference_label(rows, reference)
+    if "deg_norm" in rows:  # ADG under another normalization is not comparable
+        rows = rows[rows["deg_norm"] == rows.loc[rows["label"] == ours, "deg_norm"].iloc[0]]
     out = []
     peers = sorted((label for label in rows["label"].unique() if label != ours and paper_label(label)), key=method_rank)
     for peer in peers:
