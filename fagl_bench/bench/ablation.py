@@ -31,8 +31,15 @@ def parse_delta(text: str) -> float:
     return value
 
 
-def plan(
-    deltas: list[str],
+def plan(deltas: list[str], *where) -> list[EvalConfig]:
+    """The evaluations of the tolerance ablation, validated: delta 1 first, then each asked-for
+    delta; `where` is (scenarios, objects, attempts, seed, seeds, net, profile) as `evaluations` takes."""
+    scales = dict.fromkeys([1.0, *(parse_delta(text) for text in deltas)])
+    return evaluations([{"delta": d} for d in scales], *where)
+
+
+def evaluations(
+    variants: list[dict],
     scenarios: list[str] | None = None,
     objects: str = "seen",
     attempts: int = 30,
@@ -41,13 +48,12 @@ def plan(
     net: str = "lite",
     profile: str = "quick",
 ) -> list[EvalConfig]:
-    """The evaluations of the ablation, validated: delta 1 first, then each asked-for delta."""
+    """FAGL's evaluations for each variant (EvalConfig options), scenario and seed, validated."""
     if seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    scales = dict.fromkeys([1.0, *(parse_delta(text) for text in deltas)])
     configs = [
-        EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, delta=d)
-        for d in scales
+        EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, **variant)
+        for variant in variants
         for s in scenarios or SCENARIOS
         for k in range(seed, seed + seeds)
     ]
@@ -68,28 +74,9 @@ def component_grid(components: list[str]) -> list[dict[str, str]]:
     return [dict(zip(chosen, values)) for values in itertools.product(*(COMPONENTS[n] for n in chosen))]
 
 
-def plan_components(
-    components: list[str],
-    scenarios: list[str] | None = None,
-    objects: str = "seen",
-    attempts: int = 30,
-    seed: int = 0,
-    seeds: int = 1,
-    net: str = "lite",
-    profile: str = "quick",
-) -> list[EvalConfig]:
+def plan_components(components: list[str], *where) -> list[EvalConfig]:
     """The evaluations of the component grid, validated: FAGL as published first."""
-    if seeds < 1:
-        raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    configs = [
-        EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, **values)
-        for values in component_grid(components)
-        for s in scenarios or SCENARIOS
-        for k in range(seed, seed + seeds)
-    ]
-    for config in configs:
-        config.validate()
-    return configs
+    return evaluations(component_grid(components), *where)
 
 
 def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
