@@ -257,6 +257,7 @@ def reproduce(
     device: opt.DeviceOption = "auto",
     explore: opt.ExploreOption = "parts",
     method: Annotated[list[str], typer.Option(help="Only these methods (repeat; default: all).")] = [],  # noqa: B006
+    ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
     """The whole study: every method trained and evaluated on every scenario and object set at 3
@@ -264,7 +265,7 @@ def reproduce(
     from fagl_bench.bench import study
     from fagl_bench.render import print_study, print_study_plan, report
 
-    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray, explore)
+    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray, explore, ablations)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return

@@ -92,3 +92,12 @@ def test_plot_draws_every_figure(stored, tmp_path):
     assert any(n.startswith("fig5_oracle_single_") for n in names)
     bad = runner.invoke(app, ["plot", "--kind", "pie", "--results", str(stored)])
     assert bad.exit_code == 1 and "unknown --kind" in bad.output
+
+
+def test_without_ablations_the_study_is_the_methods_as_published():
+    jobs = study.plan("paper", seeds=1, methods=["fagl", "vgl"], ablations=False)
+    trains = [j.config for j in jobs if j.kind == "train"]
+    assert [(t.method, t.delta, t.inputs, t.feedback) for t in trains] == [
+        ("fagl", 1.0, "rgbd", "adg"), ("vgl", 1.0, "rgbd", "adg"),
+    ]  # fmt: skip
+    assert len(jobs) == 2 + 2 * 3 * 2  # two trainings, each evaluated on every scenario and object set

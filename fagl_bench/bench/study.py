@@ -78,9 +78,11 @@ def plan(
     device: str = "cpu",
     ray_address: str | None = None,
     explore: str = "parts",
+    ablations: bool = True,
 ) -> list[Job]:
-    """Every job of the study (of `methods` only, if given), in the order they run; bad settings
-    (and a results folder that is not ours) are refused first."""
+    """Every job of the study (of `methods` only, if given; without FAGL's ablations if
+    `ablations` is off), in the order they run; bad settings (and a results folder that is not
+    ours) are refused first."""
     check_profile(profile)
     check_net(net)
     check_workers(workers)
@@ -100,7 +102,7 @@ def plan(
             if methods and name not in methods:
                 continue
             where = explore if spec.explores else "parts"
-            for variant in variants(name):
+            for variant in variants(name) if ablations else [{}]:
                 if spec.learned:
                     config = TrainConfig(name, profile, net=net, seed=seed, explore=where, **variant)
                     jobs.append(Job("train", config))
