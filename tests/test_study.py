@@ -101,3 +101,13 @@ def test_without_ablations_the_study_is_the_methods_as_published():
         ("fagl", 1.0, "rgbd", "adg"), ("vgl", 1.0, "rgbd", "adg"),
     ]  # fmt: skip
     assert len(jobs) == 2 + 2 * 3 * 2  # two trainings, each evaluated on every scenario and object set
+
+
+def test_outputs_of_a_study_without_successes_or_fagl(tmp_path):
+    run_benchmark(EvalConfig("random", "cluttered", attempts=1, seed=5), tmp_path)  # one attempt, likely a failure
+    rows = study.ResultStore.open(tmp_path).all_rows()
+    rows.loc[:, "g"] = False  # as if nothing succeeded: no DEG validation, no FAGL to compare
+    study.ResultStore.open(tmp_path).write_rows(rows["run_id"].iloc[0], rows.to_dict("records"))
+    folder = study.write_outputs(tmp_path, "quick", "lite", seeds=6)
+    assert (folder / "table_I.md").exists() and (folder / "components.md").exists()
+    assert not (folder / "deg_validation.png").exists() and not (folder / "versus_fagl_seen.md").exists()

@@ -302,7 +302,10 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
-    best = deg_check.validate(base, folder / "deg_validation.png")[0] if "mu_min" in base else None
+    try:  # a study whose rows hold no success carrying the truth has no DEG validation
+        best = deg_check.validate(base, folder / "deg_validation.png")[0]
+    except FaglError:
+        best = None
     figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder)
     (folder / "summary.json").write_text(
         json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}, indent=1) + "\n"
