@@ -39,7 +39,7 @@ from torch import nn
 from torch.nn import functional
 
 from fagl_bench.config import PART_HEIGHT_M
-from fagl_bench.learning.agent import AffordanceAgent
+from fagl_bench.learning.agent import AffordanceAgent, narrowed, part_cells
 from fagl_bench.learning.device import autocast, to_device
 from fagl_bench.learning.rotations import crop, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
@@ -201,11 +201,11 @@ class FcGqcnnMethod(AffordanceAgent):
             return self.training_grasp(obs, self.rng)
         logits, cells, depths = self.quality(obs)
         valid = ((cells >= 0) & (cells < size)).all(-1)  # (angle, i, j)
+        rows, cols = cells[..., 0].clip(0, size - 1), cells[..., 1].clip(0, size - 1)
+        valid = narrowed(valid, part_cells(obs)[rows, cols])  # gqcnn masks its map to the object segmask
         if not explore:
             self.memory.see(obs)
-            blocked = self.memory.blocked((size, size))
-            rows, cols = cells[..., 0].clip(0, size - 1), cells[..., 1].clip(0, size - 1)
-            valid &= ~blocked[rows, cols]
+            valid = narrowed(valid, ~self.memory.blocked((size, size))[rows, cols])
         logits = np.where(valid[:, None], logits, -np.inf)
         a, d, i, j = (int(v) for v in np.unravel_index(int(np.argmax(logits)), logits.shape))
         row, col = (int(v) for v in cells[a, i, j])

@@ -25,7 +25,7 @@ from fagl_bench.sim.world import World
 
 
 def success_rate(objects: str, on_parts: bool, grasps: int, seed: int = 7) -> tuple[float, int]:
-    config = replace(FaglConfig(), epsilon_start=1.0, epsilon_min=1.0, explore_on_parts=on_parts)
+    config = replace(FaglConfig(), epsilon_start=1.0, epsilon_min=1.0, grasp_on_parts=on_parts)
     method = FaglMethod(MethodContext(seed=seed), config)
     stage = Stage(objects, "mixed", grasps)
     outcomes: list[bool] = []

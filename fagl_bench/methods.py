@@ -131,7 +131,7 @@ class MethodSpec:
     feedback: str  # what its samples are labelled with
     config: str | None = None  # "module:Class" of its hyperparameters; None: it does not learn
     tolerance: bool = False  # its labels follow a destruction tolerance C x delta (train --delta)
-    explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and explore_on_parts
+    explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and grasp_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
     components: bool = False  # its inputs and feedback switch for an ablation (FAGL: --inputs, --feedback)
@@ -160,7 +160,7 @@ class MethodSpec:
         if self.explores and epsilon_decay is not None:
             options["epsilon_decay"] = epsilon_decay
         if self.explores and explore is not None:
-            options["explore_on_parts"] = explore == "parts"
+            options["grasp_on_parts"] = explore == "parts"
         if self.components:
             options.update(inputs=inputs, feedback=feedback)
         return _load(self.config)(**options)

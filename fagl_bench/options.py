@@ -34,7 +34,10 @@ DeviceOption = Annotated[
 ]
 ExploreOption = Annotated[
     str,
-    typer.Option(help="Where exploration grasps land: parts (uniform over part cells) or workspace (the paper)."),
+    typer.Option(
+        help="Where grasps land: parts (exploration uniform over part cells, greedy grasps restricted to them) "
+        "or workspace (both anywhere, the paper)."
+    ),
 ]
 WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")

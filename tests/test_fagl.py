@@ -180,7 +180,7 @@ def test_updates_per_grasp_takes_that_many_gradient_steps(observations):
 
 
 def test_exploration_on_parts_draws_part_cells_only(observations):
-    config = FaglConfig(net="lite", epsilon_start=1.0, epsilon_min=1.0, explore_on_parts=True)
+    config = FaglConfig(net="lite", epsilon_start=1.0, epsilon_min=1.0, grasp_on_parts=True)
     method = FaglMethod(MethodContext(seed=2), config)
     obs = observations[0]
     pixels = [method.act(obs, explore=True).pixel for _ in range(40)]

@@ -1,6 +1,7 @@
 """The defining mechanism of each peer (VGL, AIN-style, FC-GQ-CNN-style) and its harness wiring."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -209,3 +210,46 @@ def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, 
     assert method.grasps_seen == 3
     grasp = method.act(scene_obs())
     assert grasp.pixel is not None and 0 <= grasp.pixel[0] < 224
+
+
+# --- the grasp space (docs/design.md 7.20) ----------------------------------------------------
+
+
+class _OffPart:
+    """An affordance whose best grasp is on the empty tray at (200, 20)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def __call__(self, obs: Observation) -> np.ndarray:
+        q = np.zeros_like(self.inner(obs))
+        q[:, 200, 20] = 10.0
+        q[3, 60, 150] = 1.0  # the best grasp on the part
+        return q
+
+
+@pytest.mark.parametrize("name", ["fagl", "aspn", "vgl", "ain"])
+@pytest.mark.parametrize("explore", ["parts", "workspace"])
+def test_greedy_grasps_land_on_parts_unless_the_workspace_is_the_grasp_space(name, explore):
+    spec = method_spec(name)
+    greedy = replace(spec.make_config(net="lite", explore=explore), epsilon_start=0.0, epsilon_min=0.0)
+    method = spec.make(seed=0, config=greedy)
+    method.affordance = _OffPart(method.affordance)
+    for training in (False, True):  # an evaluation grasp and a greedy training grasp
+        row, col, _ = method.act(scene_obs(), explore=training).pixel
+        assert (row, col) == ((60, 150) if explore == "parts" else (200, 20))
+
+
+def test_the_part_rule_leaves_the_map_whole_on_an_empty_tray():
+    method = method_spec("fagl").make(seed=0, config=method_spec("fagl").make_config(net="lite", explore="parts"))
+    method.affordance = _OffPart(method.affordance)
+    empty = Observation(np.full((224, 224, 3), 30, np.uint8), np.zeros((224, 224), np.float32))
+    assert method.act(empty).pixel[:2] == (200, 20)
+
+
+def test_fcgqcnn_greedy_grasps_land_on_parts_as_gqcnn_masks_to_the_segmask():
+    method = make_method("fcgqcnn", MethodContext(seed=0))
+    obs = scene_obs()
+    for _ in range(3):  # the retry memory moves it, within the part
+        row, col, _ = method.act(obs).pixel
+        assert obs.depth[row, col] > 0.003

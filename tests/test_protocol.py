@@ -24,7 +24,7 @@ from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.methods import MethodContext, RetryMemory, make_method
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate
-from fagl_bench.types import Grasp, Observation
+from fagl_bench.types import Grasp, Observation, deg_column
 from tests.helpers import make_attempt
 
 from .test_resume_parallel import comparable
@@ -168,8 +168,8 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
     assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
     base = FeedbackConfig()
     for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
-        attempt = make_attempt(bool(row.g), deg_union=row.deg_union, deg_hw=row.deg_hw)
-        assert row.feedback == base.label(attempt).feedback
+        deg = getattr(row, deg_column(base.deg_norm))  # make_attempt's DEG reads this under every norm but hw
+        assert row.feedback == pytest.approx(base.label(make_attempt(bool(row.g), deg_union=deg)).feedback)
 
 
 def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():

@@ -33,8 +33,9 @@ PROFILES: dict[str, tuple[Stage, ...]] = {
     "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
 }
 STAGES = ("blocks", "seen")
-# Where the exploration grasps of the methods that explore land (docs/design.md 7.7): uniform over
-# the cells that show a part (the default), or over the whole workspace (the paper's wording).
+# Where the grasps of the methods that explore land (docs/design.md 7.7, 7.20): on the cells that
+# show a part (the default: exploration uniform over them, the greedy argmax restricted to them),
+# or anywhere in the workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
 INPUTS = ("rgbd", "rgb")  # FAGL's components (docs/design.md 7.19): RA-Net's inputs ...
 FEEDBACKS = ("adg", "binary")  # ... and its samples' labels; the first of each is FAGL as published

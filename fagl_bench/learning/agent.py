@@ -2,8 +2,10 @@
 
 A learned method scores grasps as an affordance array (angle channels first, then rows and
 columns of the heightmap), acts greedily on it at evaluation time (skipping cells it already
-tried on a visibly unchanged scene), and while training takes a uniform random grasp anywhere in
-the workspace with probability epsilon = max(start * decay^t, min). Its checkpoint holds its
+tried on a visibly unchanged scene), and while training takes a uniform random grasp with
+probability epsilon = max(start * decay^t, min). With `grasp_on_parts` (`--explore parts`, the
+default) every grasp, random or greedy, lands on a cell that shows a part; without it (the
+paper's `workspace`) anywhere in the workspace. Its checkpoint holds its
 config, its learner state and the position of its random stream, so a resumed run continues
 exactly. Subclasses provide `affordance`, `record`, `update`, `learner_state` and
 `restore_learner`.
@@ -20,6 +22,17 @@ from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.types import Grasp, Observation
+
+
+def part_cells(obs: Observation) -> np.ndarray:
+    """(H, W) cells that show a part: higher than PART_HEIGHT_M above the tray."""
+    return obs.depth > PART_HEIGHT_M
+
+
+def narrowed(allowed: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The grasps both allow, unless none is: then `allowed` alone (a rule never leaves no grasp)."""
+    both = allowed & keep
+    return both if both.any() else allowed
 
 
 class AffordanceAgent:
@@ -50,11 +63,10 @@ class AffordanceAgent:
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
         n = obs.depth.shape[0]
+        on_parts = getattr(self.config, "grasp_on_parts", False)
         self.last_explored = explore and self.rng.random() < self.epsilon
         if self.last_explored:
-            rows, cols = (
-                np.nonzero(obs.depth > PART_HEIGHT_M) if getattr(self.config, "explore_on_parts", False) else ((), ())
-            )
+            rows, cols = np.nonzero(part_cells(obs)) if on_parts else ((), ())
             if len(rows):  # uniform over the cells that show a part
                 k = int(self.rng.integers(len(rows)))
                 row, col = int(rows[k]), int(cols[k])
@@ -63,13 +75,16 @@ class AffordanceAgent:
             angle = int(self.rng.integers(self.n_angles))
         else:
             q = self.affordance(obs)
+            allowed = np.ones(q.shape[1:], dtype=bool)
+            if on_parts:  # the greedy grasp lands where exploration does (docs/design.md 7.20)
+                allowed = narrowed(allowed, part_cells(obs))
             # evaluation (and, if asked, greedy training grasps): do not repeat a grasp that just
             # failed on a visibly unchanged scene
             remember = not explore or getattr(self.config, "retry_memory_in_training", False)
             if remember:
                 self.memory.see(obs)
-                if self.memory.tried:
-                    q[:, self.memory.blocked(q.shape[1:])] = -np.inf
+                allowed = narrowed(allowed, ~self.memory.blocked(q.shape[1:]))
+            q[:, ~allowed] = -np.inf
             angle, row, col = (int(i) for i in np.unravel_index(int(np.argmax(q)), q.shape))
             if remember:
                 self.memory.remember(row, col)
