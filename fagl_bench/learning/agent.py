@@ -5,10 +5,9 @@ columns of the heightmap), acts greedily on it at evaluation time (skipping cell
 tried on a visibly unchanged scene), and while training takes a uniform random grasp with
 probability epsilon = max(start * decay^t, min). With `grasp_on_parts` (`--explore parts`, the
 default) every grasp, random or greedy, lands on a cell that shows a part; without it (the
-paper's `workspace`) anywhere in the workspace. Its checkpoint holds its
-config, its learner state and the position of its random stream, so a resumed run continues
-exactly. Subclasses provide `affordance`, `record`, `update`, `learner_state` and
-`restore_learner`.
+paper's `workspace`) anywhere in the workspace. Its checkpoint holds its config, its learner
+state and the position of its random stream, so a resumed run continues exactly. Subclasses
+provide `affordance`, `record`, `update`, `learner_state` and `restore_learner`.
 """
 
 from __future__ import annotations
