@@ -4,8 +4,10 @@ networks and scenes, and print GSR, AADG and the share of `no_contact` attempts 
 
     python benchmarks/grasp_space.py RESULTS [--method fagl] [--scenario cluttered] [--seeds 0,1,2]
 
-RESULTS holds the checkpoints of `train` (or `reproduce`) at the quick profile. Nothing is
-stored: the rows are computed and summarised only.
+RESULTS holds checkpoints of this version (`train` or `reproduce`, `--explore parts`), so the
+networks were trained with the rule; the comparison says what the rule does at evaluation time
+alone. (0.4.0's control in the design record ran the same comparison on 0.4.0's checkpoints,
+trained before the rule.) FC-GQ-CNN masks always and has no switch. Nothing is stored.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from fagl_bench.metrics import aadg, gsr
 
 def rows_for(results: Path, config: EvalConfig, on_parts: bool) -> pd.DataFrame:
     method = load_trained(results, config.train_config())
+    if not hasattr(method.config, "grasp_on_parts"):
+        raise SystemExit(f"'{config.method}' has no grasp-space switch (only the methods that explore do)")
     method.config = replace(method.config, grasp_on_parts=on_parts)
     return pd.DataFrame(evaluate(config, method=method))
 

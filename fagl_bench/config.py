@@ -133,5 +133,6 @@ DEFAULT_WORLD = WorldConfig()
 TEST_SEED_BASE = 1_000_000
 
 # A heightmap cell higher than this above the tray floor shows a part (what methods may read
-# from the depth image alone: random's and FC-GQ-CNN's sampling, exploration on part cells).
+# from the depth image alone: random's and FC-GQ-CNN's sampling, the grasp space of `--explore
+# parts`).
 PART_HEIGHT_M = 0.003

@@ -1,11 +1,12 @@
 """FAGL = RA-Net + ADG-augmented feedback (Eq. 9) + the restorative sampling strategy.
 
 The method sees the color and depth heightmaps, scores all 224 x 224 x 18 grasps in one RA-Net
-pass, and acts epsilon-greedily while training (exploration: a uniform random grasp anywhere in
-the workspace). Its samples are labelled with the augmented feedback R(A_hat, g) of the attempt's
-DEG under its own destruction tolerance C scaled by `delta` (`quality.FeedbackConfig.label`, the
-same call that labels the harness's rows); the harness executes every grasp with RSS, so O^+ and
-DEG exist for each of them. Learning is the Double DQN it shares with ASPN-style
+pass, and acts epsilon-greedily while training (exploration: a uniform random grasp on the part
+cells by default, anywhere in the workspace with `--explore workspace`; `learning/agent.py`).
+Its samples are labelled with the augmented feedback R(A_hat, g) of the attempt's DEG under its
+own destruction tolerance C scaled by `delta` (`quality.FeedbackConfig.label`, the same call
+that labels the harness's rows); the harness executes every grasp with RSS, so O^+ and DEG exist
+for each of them. Learning is the Double DQN it shares with ASPN-style
 (`learning/dqn_agent.py`). FAGL differs from that twin in exactly two components, each
 switchable for the ablation (`inputs='rgb'`: no depth encoder; `feedback='binary'`: no ADG).
 """

@@ -150,8 +150,9 @@ class MethodSpec:
         feedback: str = "adg",
     ):
         """Its hyperparameters for a net, a tolerance scale, an exploration schedule, where its
-        exploration grasps land ('parts': uniform over the cells that show a part; 'workspace'),
-        and (a method with `components`) its inputs and feedback."""
+        grasps land ('parts': exploration uniform over the cells that show a part, greedy grasps
+        restricted to them; 'workspace': anywhere), and (a method with `components`) its inputs
+        and feedback."""
         if self.config is None:
             raise FaglError(f"'{self.name}' does not learn; it has no training options")
         options: dict = {"net": net}

@@ -215,6 +215,11 @@ def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, 
 # --- the grasp space (docs/design.md 7.20) ----------------------------------------------------
 
 
+def depth_only(obs: Observation) -> Observation:
+    """The same scene with a blank colour image: the part shows in the depth heightmap alone."""
+    return Observation(np.full_like(obs.color, 30), obs.depth)
+
+
 class _OffPart:
     """An affordance whose best grasp is on the empty tray at (200, 20)."""
 
@@ -235,9 +240,13 @@ def test_greedy_grasps_land_on_parts_unless_the_workspace_is_the_grasp_space(nam
     greedy = replace(spec.make_config(net="lite", explore=explore), epsilon_start=0.0, epsilon_min=0.0)
     method = spec.make(seed=0, config=greedy)
     method.affordance = _OffPart(method.affordance)
+    obs = depth_only(scene_obs())
     for training in (False, True):  # an evaluation grasp and a greedy training grasp
-        row, col, _ = method.act(scene_obs(), explore=training).pixel
+        row, col, _ = method.act(obs, explore=training).pixel
         assert (row, col) == ((60, 150) if explore == "parts" else (200, 20))
+    if explore == "parts":  # that grasp failed on an unchanged scene: another cell of the part, not the tray
+        row, col, _ = method.act(obs).pixel
+        assert obs.depth[row, col] > 0.003 and max(abs(row - 60), abs(col - 150)) > method.memory.radius
 
 
 def test_the_part_rule_leaves_the_map_whole_on_an_empty_tray():
@@ -249,7 +258,13 @@ def test_the_part_rule_leaves_the_map_whole_on_an_empty_tray():
 
 def test_fcgqcnn_greedy_grasps_land_on_parts_as_gqcnn_masks_to_the_segmask():
     method = make_method("fcgqcnn", MethodContext(seed=0))
-    obs = scene_obs()
-    for _ in range(3):  # the retry memory moves it, within the part
-        row, col, _ = method.act(obs).pixel
-        assert obs.depth[row, col] > 0.003
+    obs = depth_only(scene_obs())
+    logits, cells, depths = method.quality(obs)
+    on_part = obs.depth[cells[..., 0].clip(0, 223), cells[..., 1].clip(0, 223)] > 0.003
+    inside = ((cells >= 0) & (cells < 224)).all(-1)
+    tray, part = np.argwhere(inside & ~on_part)[0], np.argwhere(on_part)[0]
+    forced = np.zeros_like(logits)
+    forced[tray[0], :, tray[1], tray[2]] = 10.0  # the best grasp is on the tray ...
+    forced[part[0], :, part[1], part[2]] = 1.0  # ... the best on the part is this one
+    method.quality = lambda _: (forced, cells, depths)
+    assert method.act(obs).pixel[:2] == tuple(cells[tuple(part)])

@@ -28,7 +28,7 @@ class TallestConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998
     epsilon_min: float = 0.1
-    grasp_on_parts: bool = False  # an exploring method takes where its random grasps land from the harness
+    grasp_on_parts: bool = False  # an exploring method takes its grasp space from the harness
     step: float = 0.5  # how far each outcome moves its angle's value
 
 

@@ -47,7 +47,7 @@ class EvalConfig:
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
     delta: float = 1.0  # learned methods: the tolerance scale they were trained with
-    explore: str = "parts"  # learned methods that explore: where their exploration grasps landed
+    explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
     inputs: str = "rgbd"  # FAGL's components (docs/design.md 7.19), as it was trained
     feedback: str = "adg"
 
