@@ -80,7 +80,7 @@ class AinConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998
     epsilon_min: float = 0.1
-    grasp_on_parts: bool = False  # random and greedy grasps on part cells, not the whole workspace (--explore)
+    grasp_on_parts: bool = True  # random and greedy grasps on part cells, not the whole workspace (--explore)
 
 
 def line_targets(

@@ -116,7 +116,7 @@ class VglConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998
     epsilon_min: float = 0.1
-    grasp_on_parts: bool = False  # random and greedy grasps on part cells, not the whole workspace (--explore)
+    grasp_on_parts: bool = True  # random and greedy grasps on part cells, not the whole workspace (--explore)
 
 
 class VglMethod(ReplayNetAgent):

@@ -30,7 +30,7 @@ class DqnAgentConfig:
     epsilon_start: float = 0.5
     epsilon_decay: float = 0.9998  # epsilon = max(0.5 * 0.9998^t, 0.1)
     epsilon_min: float = 0.1
-    grasp_on_parts: bool = False  # random and greedy grasps on part cells, not the whole workspace
+    grasp_on_parts: bool = True  # random and greedy grasps on part cells, not the whole workspace
     retry_memory_in_training: bool = False  # greedy training grasps skip cells that just failed (an experiment)
     dqn: DQNConfig = field(default_factory=DQNConfig)
 
