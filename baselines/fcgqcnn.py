@@ -38,8 +38,7 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-from fagl_bench.config import PART_HEIGHT_M
-from fagl_bench.learning.agent import AffordanceAgent, narrowed, part_cells
+from fagl_bench.learning.agent import AffordanceAgent, narrowed
 from fagl_bench.learning.device import autocast, to_device
 from fagl_bench.learning.rotations import crop, rotate, rotate_pixel
 from fagl_bench.methods import MethodContext
@@ -188,7 +187,7 @@ class FcGqcnnMethod(AffordanceAgent):
     def training_grasp(self, obs: Observation, rng: np.random.Generator) -> Grasp:
         """The grasp that advances a training scene: uniform over part pixels, any angle bin."""
         size = obs.depth.shape[0]
-        rows, cols = np.nonzero(obs.depth > PART_HEIGHT_M)
+        rows, cols = np.nonzero(obs.part_cells())
         if len(rows) == 0:
             rows, cols = np.array([rng.integers(size)]), np.array([rng.integers(size)])
         k = int(rng.integers(len(rows)))
@@ -202,7 +201,7 @@ class FcGqcnnMethod(AffordanceAgent):
         logits, cells, depths = self.quality(obs)
         valid = ((cells >= 0) & (cells < size)).all(-1)  # (angle, i, j)
         rows, cols = cells[..., 0].clip(0, size - 1), cells[..., 1].clip(0, size - 1)
-        valid = narrowed(valid, part_cells(obs)[rows, cols])  # gqcnn masks its map to the object segmask
+        valid = narrowed(valid, obs.part_cells()[rows, cols])  # gqcnn masks its map to the object segmask
         if not explore:
             self.memory.see(obs)
             valid = narrowed(valid, ~self.memory.blocked((size, size))[rows, cols])
@@ -228,7 +227,7 @@ class FcGqcnnMethod(AffordanceAgent):
         """Sampled grasps (mostly on part pixels) with their depth, for analytic labelling."""
         cfg, size = self.config, obs.depth.shape[0]
         depths = depth_bins(obs.depth, self.context.gripper.min_tip_height_m)
-        on_rows, on_cols = np.nonzero(obs.depth > PART_HEIGHT_M)
+        on_rows, on_cols = np.nonzero(obs.part_cells())
         out = []
         for _ in range(cfg.candidates_per_grasp):
             if len(on_rows) and rng.random() < cfg.on_part_fraction:

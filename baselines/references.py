@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.types import Attempt, Grasp, Observation
@@ -48,7 +47,7 @@ class RandomMethod(_Reference):
     name = "random"
 
     def act(self, obs: Observation, explore: bool = False) -> Grasp:
-        rows, cols = np.nonzero(obs.depth > PART_HEIGHT_M)
+        rows, cols = np.nonzero(obs.part_cells())
         if len(rows) == 0:  # nothing visible: anywhere in the workspace
             n = obs.depth.shape[0]
             row, col = int(self.rng.integers(n)), int(self.rng.integers(n))

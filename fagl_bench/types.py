@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.norms import DEG_NORMS, TOLERANT
 
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
@@ -18,6 +19,10 @@ class Observation:
 
     color: np.ndarray
     depth: np.ndarray
+
+    def part_cells(self) -> np.ndarray:
+        """(H, W) the cells that show a part: higher than PART_HEIGHT_M above the tray."""
+        return self.depth > PART_HEIGHT_M
 
 
 @dataclass(frozen=True)

@@ -17,15 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
 from fagl_bench.types import Grasp, Observation
-
-
-def part_cells(obs: Observation) -> np.ndarray:
-    """(H, W) cells that show a part: higher than PART_HEIGHT_M above the tray."""
-    return obs.depth > PART_HEIGHT_M
 
 
 def narrowed(allowed: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -65,7 +59,7 @@ class AffordanceAgent:
         on_parts = getattr(self.config, "grasp_on_parts", False)
         self.last_explored = explore and self.rng.random() < self.epsilon
         if self.last_explored:
-            rows, cols = np.nonzero(part_cells(obs)) if on_parts else ((), ())
+            rows, cols = np.nonzero(obs.part_cells()) if on_parts else ((), ())
             if len(rows):  # uniform over the cells that show a part
                 k = int(self.rng.integers(len(rows)))
                 row, col = int(rows[k]), int(cols[k])
@@ -76,7 +70,7 @@ class AffordanceAgent:
             q = self.affordance(obs)
             allowed = np.ones(q.shape[1:], dtype=bool)
             if on_parts:  # the greedy grasp lands where exploration does (docs/design.md 7.20)
-                allowed = narrowed(allowed, part_cells(obs))
+                allowed = narrowed(allowed, obs.part_cells())
             # evaluation (and, if asked, greedy training grasps): do not repeat a grasp that just
             # failed on a visibly unchanged scene
             remember = not explore or getattr(self.config, "retry_memory_in_training", False)
