@@ -243,6 +243,10 @@ def ablate(
     summary_table(summary, "Table III" if delta else "FAGL's components", reference, ablation_label)
     if component:
         print_effects(ablation.component_effects(ablation.grid_rows(results, configs)))
+    else:
+        tolerances = ablation.tolerance_effects(ablation.grid_rows(results, configs))
+        if not tolerances.empty:
+            print_effects(tolerances, "FAGL trained under C x delta minus under C", "delta")
 
 
 @command

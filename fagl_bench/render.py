@@ -145,12 +145,12 @@ def print_versus(table, fmt: str) -> None:
     wide(240).print(out)
 
 
-def print_effects(effects) -> None:
-    """What each of FAGL's components carries: FAGL minus FAGL without it."""
+def print_effects(effects, title: str = "FAGL minus FAGL without the component", what: str = "component") -> None:
+    """Differences between FAGL variants (`ablation.effects`): what a component or a tolerance does."""
     from fagl_bench.bench.versus import format_difference
 
-    out = Table(title="FAGL minus FAGL without the component: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
-    for column in ("component", "scenario", "seeds", "GSR", "AADG", "AADG|g=1"):
+    out = Table(title=f"{title}: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
+    for column in (what, "scenario", "seeds", "GSR", "AADG", "AADG|g=1"):
         out.add_column(column, no_wrap=True)
     for _, r in effects.iterrows():
         cells = (format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))

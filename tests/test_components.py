@@ -67,3 +67,51 @@ def test_the_two_by_two_grid_trains_four_distinct_configurations(tmp_path):
 
 def test_ablate_wants_deltas_or_components():
     assert_one_line_error(CliRunner().invoke(app, ["ablate"]), "needs --delta")
+
+
+def _fagl_rows(delta: float, successes: list[int], deg_norm: str = "local-tol"):
+    """Ten attempts per seed on single scenes, `successes[k]` of them successful at seed k."""
+    import pandas as pd
+
+    rows = []
+    for seed, wins in enumerate(successes):
+        for i in range(10):
+            g = i < wins
+            rows.append(
+                {
+                    "method": "fagl",
+                    "scenario": "single",
+                    "seed": seed,
+                    "delta": delta,
+                    "deg_norm": deg_norm,
+                    "inputs": "rgbd",
+                    "feedback_kind": "adg",
+                    "g": g,
+                    "adg": 0.8 if g else 0.0,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_tolerance_effects_are_each_delta_minus_delta_one():
+    import pandas as pd
+
+    from fagl_bench.bench.ablation import effects_markdown, tolerance_effects
+
+    rows = pd.concat(
+        [
+            _fagl_rows(1.0, [9, 8, 9]),
+            _fagl_rows(2.0, [2, 3, 2]),  # far worse: a finding at 3 seeds
+            _fagl_rows(0.5, [9, 9, 8]),  # the same: within noise
+            _fagl_rows(0.5, [0, 0, 0], deg_norm="union"),  # another normalization never pools in
+        ],
+        ignore_index=True,
+    )
+    table = tolerance_effects(rows).set_index("component")
+    assert list(table.index) == ["delta 0.5 - delta 1", "delta 2 - delta 1"]
+    assert table.loc["delta 2 - delta 1", "GSR"] == pytest.approx(7 / 30 - 26 / 30)
+    assert table.loc["delta 2 - delta 1", "GSR verdict"] == "worse"
+    assert table.loc["delta 0.5 - delta 1", "GSR"] == pytest.approx(0.0)  # 26 / 30 both
+    assert table.loc["delta 0.5 - delta 1", "GSR verdict"] == "within noise"
+    assert table["seeds"].eq("3/3").all()
+    assert "| delta 2 - delta 1 | single | 3/3 |" in effects_markdown(tolerance_effects(rows), "delta")

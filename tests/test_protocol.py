@@ -162,6 +162,7 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
     result = CliRunner().invoke(app, [*args, "--results", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert "Table III" in result.output and "fagl-lite-smoke-d1" in result.output and "d2" in result.output
+    assert "delta 2 - delta 1" in result.output  # and each tolerance's difference from the base C
     from fagl_bench.bench.tables import stored_rows
 
     rows = stored_rows(tmp_path)

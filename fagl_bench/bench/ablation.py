@@ -18,6 +18,7 @@ from fagl_bench.bench.stats import METRICS, difference
 from fagl_bench.bench.tables import SummaryTable, object_set_name, stored_rows, summarize
 from fagl_bench.bench.versus import format_difference, strata, verdict
 from fagl_bench.errors import FaglError
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.sim.scenes import SCENARIOS
 
 
@@ -79,6 +80,25 @@ def plan_components(components: list[str], *where) -> list[EvalConfig]:
     return evaluations(component_grid(components), *where)
 
 
+def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]]) -> pd.DataFrame:
+    """Per (name, rows, baseline rows) and scenario: rows minus baseline for every metric, with the
+    stratified interval and the verdict."""
+    out = []
+    for name, ours, baseline in pairs:
+        for scenario in [s for s in SCENARIOS if s in set(baseline["scenario"])]:
+            x = strata(ours[ours["scenario"] == scenario])
+            y = strata(baseline[baseline["scenario"] == scenario])
+            if not x or not y:
+                continue
+            entry = {"component": name, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            for metric in METRICS:
+                delta, lo, hi = difference(metric, x, y)
+                entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi})
+                entry[f"{metric} verdict"] = verdict(lo, hi, min(len(x), len(y)))
+            out.append(entry)
+    return pd.DataFrame(out)
+
+
 def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
     """What each component carries: FAGL minus FAGL with that component switched off (the other
     as published), per scenario and metric, from FAGL's rows at one delta (their `inputs` and
@@ -95,30 +115,30 @@ def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
 
     if rows.empty or not {"inputs", "feedback_kind"} <= set(rows):
         return pd.DataFrame()
-    full, out = variant(), []
-    for name, (on, off) in COMPONENTS.items():
-        ablated = variant(**{name: off})
-        for scenario in [s for s in SCENARIOS if s in set(ablated["scenario"])]:
-            x = strata(full[full["scenario"] == scenario])
-            y = strata(ablated[ablated["scenario"] == scenario])
-            if not x or not y:
-                continue
-            entry = {"component": f"{name}: {on} - {off}", "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
-            for metric in METRICS:
-                delta, lo, hi = difference(metric, x, y)
-                entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi})
-                entry[f"{metric} verdict"] = verdict(lo, hi, min(len(x), len(y)))
-            out.append(entry)
-    return pd.DataFrame(out)
+    full = variant()
+    return effects([(f"{name}: {on} - {off}", full, variant(**{name: off})) for name, (on, off) in COMPONENTS.items()])
 
 
-def effects_markdown(effects: pd.DataFrame) -> str:
-    """The component effects as Markdown, one row per component and scenario."""
-    if effects.empty:
-        return "(no component ablation stored)"
-    header = "| component | scenario | seeds | dGSR [95 %] | dAADG [95 %] | dAADG\\|g=1 [95 %] |"
+def tolerance_effects(rows: pd.DataFrame) -> pd.DataFrame:
+    """Table III's differences: FAGL trained under C x delta minus FAGL trained under C (delta 1),
+    per delta, scenario and metric, from FAGL's published rows (no component switched off), ADG
+    under the default DEG normalization only."""
+    if rows.empty or "delta" not in rows:
+        return pd.DataFrame()
+    if "deg_norm" in rows:
+        rows = rows[rows["deg_norm"].fillna(DEFAULT_DEG_NORM) == DEFAULT_DEG_NORM]
+    base = rows[rows["delta"] == 1.0]
+    others = sorted(d for d in rows["delta"].dropna().unique() if d != 1.0)
+    return effects([(f"delta {d:g} - delta 1", rows[rows["delta"] == d], base) for d in others])
+
+
+def effects_markdown(table: pd.DataFrame, what: str = "component") -> str:
+    """Effects (`effects`) as Markdown, one row per compared variant and scenario."""
+    if table.empty:
+        return f"(no {what} ablation stored)"
+    header = f"| {what} | scenario | seeds | dGSR [95 %] | dAADG [95 %] | dAADG\\|g=1 [95 %] |"
     lines = [header, "|---|---|---|---|---|---|"]
-    for _, r in effects.iterrows():
+    for _, r in table.iterrows():
         cells = " | ".join(format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))
         lines.append(f"| {r['component']} | {r['scenario']} | {r['seeds']} | {cells} |")
     return "\n".join(lines)

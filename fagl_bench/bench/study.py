@@ -265,8 +265,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
     figures into results/studies/<profile>/."""
     from fagl_bench.bench import deg_check, figures, versus
-    from fagl_bench.bench.ablation import component_effects as ablation_effects
-    from fagl_bench.bench.ablation import effects_markdown
+    from fagl_bench.bench.ablation import component_effects, effects_markdown, tolerance_effects
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
 
@@ -292,13 +291,18 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
             comparison = versus.compare(base, "fagl", objects)
             (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
             (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
-    ablation = summarize(rows[rows["method"] == "fagl"], "seen")
+    fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
+    ablation, tolerances = summarize(fagl, "seen"), tolerance_effects(fagl)
     (folder / "table_III.md").write_text(
-        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label) + "\n"
+        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
+        + "\n\n"
+        + effects_markdown(tolerances, "delta")
+        + "\n"
     )
     (folder / "table_III.csv").write_text(to_csv(ablation))
+    (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
     grid = summarize(components, "seen")
-    effects = ablation_effects(components[components["objects"] == "seen"])
+    effects = component_effects(components[components["objects"] == "seen"])
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
