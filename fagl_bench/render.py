@@ -154,7 +154,7 @@ def print_effects(effects, title: str = "FAGL minus FAGL without the component",
         out.add_column(column, no_wrap=True)
     for _, r in effects.iterrows():
         cells = (format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))
-        out.add_row(r["component"], r["scenario"], r["seeds"], *cells)
+        out.add_row(r[what], r["scenario"], r["seeds"], *cells)
     wide(200).print(out)
 
 

@@ -107,7 +107,7 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
         ],
         ignore_index=True,
     )
-    table = tolerance_effects(rows).set_index("component")
+    table = tolerance_effects(rows).set_index("delta")
     assert list(table.index) == ["delta 0.5 - delta 1", "delta 2 - delta 1"]
     assert table.loc["delta 2 - delta 1", "GSR"] == pytest.approx(7 / 30 - 26 / 30)
     assert table.loc["delta 2 - delta 1", "GSR verdict"] == "worse"

@@ -80,9 +80,9 @@ def plan_components(components: list[str], *where) -> list[EvalConfig]:
     return evaluations(component_grid(components), *where)
 
 
-def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]]) -> pd.DataFrame:
+def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "component") -> pd.DataFrame:
     """Per (name, rows, baseline rows) and scenario: rows minus baseline for every metric, with the
-    stratified interval and the verdict."""
+    stratified interval and the verdict; the name goes in the column `what`."""
     out = []
     for name, ours, baseline in pairs:
         for scenario in [s for s in SCENARIOS if s in set(baseline["scenario"])]:
@@ -90,7 +90,7 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]]) -> pd.DataFrame
             y = strata(baseline[baseline["scenario"] == scenario])
             if not x or not y:
                 continue
-            entry = {"component": name, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            entry = {what: name, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
             for metric in METRICS:
                 delta, lo, hi = difference(metric, x, y)
                 entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi})
@@ -129,7 +129,7 @@ def tolerance_effects(rows: pd.DataFrame) -> pd.DataFrame:
         rows = rows[rows["deg_norm"].fillna(DEFAULT_DEG_NORM) == DEFAULT_DEG_NORM]
     base = rows[rows["delta"] == 1.0]
     others = sorted(d for d in rows["delta"].dropna().unique() if d != 1.0)
-    return effects([(f"delta {d:g} - delta 1", rows[rows["delta"] == d], base) for d in others])
+    return effects([(f"delta {d:g} - delta 1", rows[rows["delta"] == d], base) for d in others], "delta")
 
 
 def effects_markdown(table: pd.DataFrame, what: str = "component") -> str:
@@ -140,7 +140,7 @@ def effects_markdown(table: pd.DataFrame, what: str = "component") -> str:
     lines = [header, "|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         cells = " | ".join(format_difference(r, m, with_p=False) for m in ("GSR", "AADG", "AADG|g=1"))
-        lines.append(f"| {r['component']} | {r['scenario']} | {r['seeds']} | {cells} |")
+        lines.append(f"| {r[what]} | {r['scenario']} | {r['seeds']} | {cells} |")
     return "\n".join(lines)
 
 
