@@ -241,12 +241,9 @@ def ablate(
     summary = ablation.summary(results, configs)
     reference = paper_cells(summary.objects, ablation=True) if paper and delta else None
     summary_table(summary, "Table III" if delta else "FAGL's components", reference, ablation_label)
-    if component:
-        print_effects(ablation.component_effects(ablation.grid_rows(results, configs)))
-    else:
-        tolerances = ablation.tolerance_effects(ablation.grid_rows(results, configs))
-        if not tolerances.empty:
-            print_effects(tolerances, "FAGL trained under C x delta minus under C", "delta")
+    effects = ablation.stored_effects(results, configs, components=bool(component))
+    if not effects.empty:
+        print_effects(effects)
 
 
 @command

@@ -145,11 +145,18 @@ def print_versus(table, fmt: str) -> None:
     wide(240).print(out)
 
 
-def print_effects(effects, title: str = "FAGL minus FAGL without the component", what: str = "component") -> None:
+EFFECT_TITLES = {
+    "component": "FAGL minus FAGL without the component",
+    "delta": "FAGL trained under C x delta minus under C",
+}
+
+
+def print_effects(effects) -> None:
     """Differences between FAGL variants (`ablation.effects`): what a component or a tolerance does."""
     from fagl_bench.bench.versus import format_difference
 
-    out = Table(title=f"{title}: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
+    what = effects.columns[0]  # "component" or "delta"
+    out = Table(title=f"{EFFECT_TITLES[what]}: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
     for column in (what, "scenario", "seeds", "GSR", "AADG", "AADG|g=1"):
         out.add_column(column, no_wrap=True)
     for _, r in effects.iterrows():

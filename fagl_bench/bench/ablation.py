@@ -150,6 +150,12 @@ def grid_rows(results: Path, configs: list[EvalConfig]) -> pd.DataFrame:
     return rows[rows["label"].isin({c.label for c in configs}) & rows["seed"].isin({c.seed for c in configs})]
 
 
+def stored_effects(results: Path, configs: list[EvalConfig], components: bool) -> pd.DataFrame:
+    """What `ablate` compares among these stored evaluations: each component, or each tolerance."""
+    rows = grid_rows(results, configs)
+    return component_effects(rows) if components else tolerance_effects(rows)
+
+
 def plan_either(deltas: list[str], components: list[str], *args) -> list[EvalConfig]:
     """`ablate`: the tolerance ablation (--delta) or the component grid (--component), not both."""
     if bool(deltas) == bool(components):
