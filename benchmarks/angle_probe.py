@@ -1,8 +1,9 @@
 """Has a trained method learned the grasp angle? A diagnostic on the true geometry.
 
     python benchmarks/angle_probe.py [--scenario single] [--scenes 15] [--methods fagl:0,aspn:0,vgl:0]
+                                     [--profile quick] [--results results]
 
-For each trained checkpoint (method:seed, quick profile, lite net, in --results) and each of the
+For each trained checkpoint (method:seed, the --profile's training, lite net, in --results) and each of the
 first fixed evaluation scenes (seen workpieces), the method's greedy cell is taken from its
 affordance, and every angle channel at that cell is checked with the analytic antipodal test
 (`sim/antipodal.py`, privileged: used here for analysis only). Printed per method: how often
@@ -62,18 +63,19 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=15)
     parser.add_argument("--methods", default="fagl:0,aspn:0,vgl:0,ain:0")
     parser.add_argument("--results", type=Path, default=Path("results"))
+    parser.add_argument("--profile", default="quick", help="the training profile of the checkpoints")
     args = parser.parse_args()
     objects = load_object_set("seen")
     seeds = eval_seeds(load_scenario(args.scenario))[: args.scenes]
     scenes = [(Scene.from_json(fixed_scene_path(args.scenario, "seen", s).read_text()), objects) for s in seeds]
-    print(f"{args.scenario} / seen, first {len(scenes)} fixed scenes, greedy cell of each method")
+    print(f"{args.scenario} / seen, first {len(scenes)} fixed scenes, greedy cell of each {args.profile} method")
     with World(DEFAULT_WORLD) as world:
         for item in args.methods.split(","):
             name, seed = item.split(":")
             if name == "fcgqcnn":  # 16 angle bins over 180 deg and its own depths: not this probe's grasps
                 print(f"  {item:10s} not probed (its grasps choose their depth and span 180 deg)")
                 continue
-            config = TrainConfig(name, "quick", seed=int(seed))
+            config = TrainConfig(name, args.profile, seed=int(seed))
             try:
                 method = load_trained(args.results, config)
             except Exception as exc:  # a checkpoint not trained yet: say so and go on
