@@ -77,6 +77,29 @@ def test_a_results_folder_that_is_not_ours_is_refused_and_left_alone(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.tex"]
 
 
+def test_the_shipped_results_folder_opens_and_foreign_files_in_studies_do_not(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from fagl_bench.bench.store import MARKER, ResultsError, ResultStore
+
+    shipped = Path(__file__).resolve().parents[1] / "results"
+    tracked = [shipped / "README.md", *sorted((shipped / "studies").rglob("*.md"))]
+    assert len(tracked) > 1  # the README's study tables ship in results/studies/
+    for path in tracked:
+        target = tmp_path / "ok" / path.relative_to(shipped)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(path, target)
+    ResultStore.open(tmp_path / "ok")
+    assert (tmp_path / "ok" / MARKER).exists()
+    odd = tmp_path / "odd" / "studies" / "quick" / "thesis.tex"
+    odd.parent.mkdir(parents=True)
+    odd.write_text("precious")
+    with pytest.raises(ResultsError, match="not written by fagl-bench"):
+        ResultStore.open(tmp_path / "odd")
+    assert odd.read_text() == "precious" and not (tmp_path / "odd" / MARKER).exists()
+
+
 def test_table_of_an_empty_store(tmp_path):
     assert_one_line_error(invoke("table", "--results", tmp_path / "none"), "holds no fagl-bench results")
 

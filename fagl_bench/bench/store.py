@@ -32,6 +32,7 @@ from fagl_bench.errors import FaglError
 MARKER = ".fagl-bench.json"
 STORE_FORMAT = 1
 IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
+STUDY_TABLES = {".md", ".csv", ".json", ".png"}  # what `reproduce` writes under studies/ (and git ships)
 
 
 class ResultsError(FaglError):
@@ -78,6 +79,16 @@ def writable_folder(path: Path, what: str = "--out") -> Path:
     return path
 
 
+def _foreign(root: Path) -> list[str]:
+    """What a folder without a marker holds that the suite would not have put there: anything but
+    the ignorable files and a `studies/` of tables (the README's studies ship in results/)."""
+
+    def tables_only(path: Path) -> bool:
+        return path.is_dir() and all(f.suffix in STUDY_TABLES for f in path.rglob("*") if f.is_file())
+
+    return [p.name for p in root.iterdir() if p.name not in IGNORABLE and not (p.name == "studies" and tables_only(p))]
+
+
 @contextmanager
 def folder_lock(folder: Path, what: str, wait: bool = False) -> Iterator[None]:
     """Hold the lock of a folder that one process writes (a run, a training's checkpoints)."""
@@ -87,9 +98,7 @@ def folder_lock(folder: Path, what: str, wait: bool = False) -> Iterator[None]:
         lock.acquire()
     except Timeout:
         holder = pid_file.read_text().strip() if pid_file.exists() else "?"
-        raise RunLocked(
-            f"{what} is being written by process {holder}; wait for it to finish, or pass --wait"
-        ) from None
+        raise RunLocked(f"{what} is being written by process {holder}; wait for it to finish, or pass --wait") from None
     try:
         pid_file.write_text(f"{os.getpid()}\n")
         yield
@@ -123,8 +132,7 @@ class ResultStore:
             return ResultStore(root)
         if root.exists() and not root.is_dir():
             raise ResultsError(f"{root} is a file, not a results folder")
-        others = [p.name for p in root.iterdir()] if root.exists() else []
-        if set(others) - IGNORABLE:
+        if root.exists() and _foreign(root):
             raise ResultsError(
                 f"{root} was not written by fagl-bench (it has files but no {MARKER}); choose another --results folder"
             )
