@@ -122,6 +122,7 @@ def run(
     explore: opt.ExploreOption = "parts",
     inputs: opt.InputsOption = "rgbd",
     feedback: opt.FeedbackOption = "adg",
+    angles: opt.AnglesOption = "channels",
     workers: opt.WorkersOption = 1,
     ray: opt.RayOption = None,
     seeds: opt.SeedsOption = 1,
@@ -138,7 +139,7 @@ def run(
     if seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
-    options.update(explore=explore, inputs=inputs, feedback=feedback)
+    options.update(explore=explore, inputs=inputs, feedback=feedback, angles=angles)
     for k in range(seed, seed + seeds):
         config = EvalConfig(method, scenario, objects, attempts, k, **options)
         _run(config, results, force, workers, ray, wait, device)
@@ -173,9 +174,7 @@ def _run(config, results: Path, force=False, workers=1, ray: str | None = None, 
 @command
 def table(
     results: opt.ResultsOption = Path("results"),
-    objects: Annotated[
-        str, typer.Option(help="Object set of the table: seen (Table I) or unseen (Table II).")
-    ] = "seen",
+    objects: Annotated[str, typer.Option(help="Object set: seen (Table I) or unseen (Table II).")] = "seen",
     fmt: Annotated[str, typer.Option("--format", help="rich, markdown or csv.")] = "rich",
     alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
@@ -308,14 +307,13 @@ def train(
     explore: opt.ExploreOption = "parts",
     inputs: opt.InputsOption = "rgbd",
     feedback: opt.FeedbackOption = "adg",
+    angles: opt.AnglesOption = "channels",
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
     results: opt.ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
-    workers: Annotated[
-        int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
-    ] = 1,
+    workers: opt.TrainWorkersOption = 1,
     wait: opt.WaitOption = False,
     device: opt.DeviceOption = "auto",
 ) -> None:
@@ -324,7 +322,9 @@ def train(
     from fagl_bench.bench.train import train as run_training
     from fagl_bench.render import print_training, train_progress
 
-    config = TrainConfig(method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore, inputs, feedback)
+    config = TrainConfig(
+        method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore, inputs, feedback, angles
+    )
     config.validate()  # before the bar is drawn (the results folder is checked as training starts)
     try:
         with train_progress(config) as advance:

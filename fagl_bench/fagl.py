@@ -8,27 +8,32 @@ own destruction tolerance C scaled by `delta` (`quality.FeedbackConfig.label`, t
 that labels the harness's rows); the harness executes every grasp with RSS, so O^+ and DEG exist
 for each of them. Learning is the Double DQN it shares with ASPN-style
 (`learning/dqn_agent.py`). FAGL differs from that twin in exactly two components, each
-switchable for the ablation (`inputs='rgb'`: no depth encoder; `feedback='binary'`: no ADG).
+switchable for the ablation (`inputs='rgb'`: no depth encoder; `feedback='binary'`: no ADG). A
+third switch is a control for RA-Net's one-pass angle head (`angles='turned'`: one output channel
+scored on 18 turned inputs, `learning/turned.py`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+import numpy as np
 import torch
 
-from fagl_bench.bench.profiles import FEEDBACKS, INPUTS
+from fagl_bench.bench.profiles import ANGLES, FEEDBACKS, INPUTS
 from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
-from fagl_bench.learning.ranet import NETS, RANet
-from fagl_bench.methods import MethodContext
+from fagl_bench.learning.ranet import NETS, RANet, to_tensors
+from fagl_bench.learning.turned import turned_sample, turned_values
+from fagl_bench.methods import N_ANGLES, MethodContext
 from fagl_bench.quality import FeedbackConfig
-from fagl_bench.types import Attempt
+from fagl_bench.types import Attempt, Observation
 
 
 @dataclass(frozen=True)
 class FaglConfig(DqnAgentConfig):
     inputs: str = INPUTS[0]  # FAGL's components (docs/design.md 7.19): RA-Net sees RGB-D, or RGB alone ...
-    feedback: str = FEEDBACKS[0]  # ... and its samples carry Eq. 9's feedback, or binary success
+    feedback: str = FEEDBACKS[0]  # ... its samples carry Eq. 9's feedback, or binary success ...
+    angles: str = ANGLES[0]  # ... and RA-Net scores 18 angle channels, or one channel on 18 turned inputs
     delta: float = 1.0  # scale of the destruction tolerance C during training (Section V-E)
     adg_steps: str = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
     deg_norm: str = FeedbackConfig.deg_norm
@@ -45,15 +50,36 @@ class FaglMethod(DqnAgent):
 
     def __init__(self, context: MethodContext, config: FaglConfig | None = None):
         config = config or FaglConfig()
-        if config.inputs not in INPUTS or config.feedback not in FEEDBACKS:
-            raise ValueError(f"FAGL's inputs are {' or '.join(INPUTS)}, its feedback {' or '.join(FEEDBACKS)}")
+        if config.inputs not in INPUTS or config.feedback not in FEEDBACKS or config.angles not in ANGLES:
+            raise ValueError(
+                f"FAGL's inputs are {' or '.join(INPUTS)}, its feedback {' or '.join(FEEDBACKS)}, "
+                f"its angles {' or '.join(ANGLES)}"
+            )
+        self.turned = config.angles == "turned"
+        if self.turned:  # its samples are turned to channel 0 as they are stored: no random turns on top
+            config = replace(config, dqn=replace(config.dqn, augment=False))
         super().__init__(context, config)
         self.labels = config.labels  # its own C x delta (Eq. 8, 9)
         self.binary = config.feedback == "binary"
 
     @staticmethod
     def build_net(config) -> torch.nn.Module:
-        return RANet(NETS[config.net], use_depth=config.inputs == "rgbd")
+        net = replace(NETS[config.net], n_angles=1) if config.angles == "turned" else NETS[config.net]
+        return RANet(net, use_depth=config.inputs == "rgbd")
+
+    def affordance(self, obs: Observation) -> np.ndarray:
+        if not self.turned:
+            return super().affordance(obs)
+        color, depth = to_tensors(obs.color[None], obs.depth[None], self.device)
+        return turned_values(self.dqn.q_values, color, depth, N_ANGLES).cpu().numpy()
+
+    def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
+        if not self.turned:
+            return super().record(attempt, obs, obs_after)
+        flip = bool(np.random.default_rng([self.context.seed, self.grasps_seen, 0x7E]).integers(2))
+        color, depth, pixel = turned_sample(obs.color, obs.depth, attempt.grasp.pixel, N_ANGLES, flip)
+        self.replay.add(color, depth, pixel, self.label(attempt))
+        self.grasps_seen += 1
 
     def label(self, attempt: Attempt) -> float:
         """The ADG-augmented feedback (Eq. 9) of an attempt under this method's tolerance (with

@@ -134,7 +134,7 @@ class MethodSpec:
     explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and grasp_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
-    components: bool = False  # its inputs and feedback switch for an ablation (FAGL: --inputs, --feedback)
+    components: bool = False  # its components switch for an ablation (FAGL: --inputs, --feedback, --angles)
 
     @property
     def learned(self) -> bool:
@@ -148,11 +148,12 @@ class MethodSpec:
         explore: str | None = None,
         inputs: str = "rgbd",
         feedback: str = "adg",
+        angles: str = "channels",
     ):
         """Its hyperparameters for a net, a tolerance scale, an exploration schedule, where its
         grasps land ('parts': exploration uniform over the cells that show a part, greedy grasps
-        restricted to them; 'workspace': anywhere), and (a method with `components`) its inputs
-        and feedback."""
+        restricted to them; 'workspace': anywhere), and (a method with `components`) its inputs,
+        feedback and angle head."""
         if self.config is None:
             raise FaglError(f"'{self.name}' does not learn; it has no training options")
         options: dict = {"net": net}
@@ -163,7 +164,7 @@ class MethodSpec:
         if self.explores and explore is not None:
             options["grasp_on_parts"] = explore == "parts"
         if self.components:
-            options.update(inputs=inputs, feedback=feedback)
+            options.update(inputs=inputs, feedback=feedback, angles=angles)
         return _load(self.config)(**options)
 
     def make(

@@ -48,6 +48,14 @@ InputsOption = Annotated[
 FeedbackOption = Annotated[
     str, typer.Option(help="FAGL's feedback: adg (Eq. 9) or binary (1 for a success, 0 otherwise; an ablation).")
 ]
+AnglesOption = Annotated[
+    str,
+    typer.Option(help="FAGL's angle head: channels (RA-Net's 18, as published) or turned (one, on 18 turned inputs)."),
+]
 ComponentOption = Annotated[
-    list[str], typer.Option(help="Switch off FAGL's inputs and/or feedback (repeat): train and evaluate the grid.")
+    list[str],
+    typer.Option(help="Switch FAGL's inputs, feedback and/or angles (repeat): train and evaluate the grid."),
+]
+TrainWorkersOption = Annotated[
+    int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
 ]

@@ -1,4 +1,4 @@
-"""FAGL's component ablation: --inputs rgbd|rgb and --feedback adg|binary (docs/design.md 7.19)."""
+"""FAGL's components: --inputs rgbd|rgb, --feedback adg|binary and the --angles control (docs/design.md 7.19)."""
 
 import json
 
@@ -115,3 +115,25 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
     assert table.loc["delta 0.5 - delta 1", "GSR verdict"] == "within noise"
     assert table["seeds"].eq("3/3").all()
     assert "| delta 2 - delta 1 | single | 3/3 |" in effects_markdown(tolerance_effects(rows), "delta")
+
+
+def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_channels():
+    import pandas as pd
+
+    from fagl_bench.bench.ablation import component_effects
+    from fagl_bench.bench.tables import paper_label, published
+
+    assert component_grid(["angles"]) == [{"angles": "channels"}, {"angles": "turned"}]
+    old = _fagl_rows(1.0, [9, 8, 9])  # no `angles` column: written before the control existed
+    turned = _fagl_rows(1.0, [3, 2, 3]).assign(angles="turned")
+    rows = pd.concat([old, turned], ignore_index=True)
+    table = component_effects(rows).set_index("component")
+    assert table.loc["angles: channels - turned", "GSR"] == pytest.approx(26 / 30 - 8 / 30)
+    assert table.loc["angles: channels - turned", "GSR verdict"] == "better"
+    assert "inputs: rgbd - rgb" not in table.index  # no rgb rows: nothing to compare
+    assert published(rows).sum() == len(old)  # Tables I-III read FAGL as published only
+    assert paper_label("fagl-lite-quick-d1-turned") is None
+    with pytest.raises(FaglError, match="unknown --angles"):
+        TrainConfig("fagl", angles="sideways").validate()
+    with pytest.raises(FaglError, match="'vgl' has none"):
+        EvalConfig("vgl", "single", angles="turned").validate()

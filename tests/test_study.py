@@ -18,12 +18,17 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert sorted({(t.config.method, t.config.delta) for t in trains}) == [
         ("ain", 1.0), ("aspn", 1.0), ("fagl", 0.5), ("fagl", 1.0), ("fagl", 2.0), ("fcgqcnn", 1.0), ("vgl", 1.0),
     ]  # fmt: skip
-    grid = {(t.config.inputs, t.config.feedback) for t in trains if t.config.method == "fagl"}
-    assert grid == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}  # the components
-    assert len(trains) == 5 + 2 + 3  # every learned method, Table III's deltas, the component grid
-    # seven methods x scenarios x object sets, then Table III and the components on seen workpieces
-    assert len(evals) == 7 * 3 * 2 + 2 * 3 + 3 * 3
-    assert {c.objects for c in evals if c.delta != 1.0 or c.inputs != "rgbd" or c.feedback != "adg"} == {"seen"}
+    grid = {(t.config.inputs, t.config.feedback, t.config.angles) for t in trains if t.config.method == "fagl"}
+    assert grid == {
+        ("rgbd", "adg", "channels"), ("rgb", "adg", "channels"), ("rgbd", "binary", "channels"),
+        ("rgb", "binary", "channels"), ("rgbd", "adg", "turned"),
+    }  # fmt: skip
+    assert len(trains) == 5 + 2 + 3 + 1  # every learned method, Table III's deltas, the grid, the angle control
+    # seven methods x scenarios x object sets, then Table III, the components and the control on seen workpieces
+    assert len(evals) == 7 * 3 * 2 + 2 * 3 + 3 * 3 + 3
+    published = ("rgbd", "adg", "channels")
+    switched = [c for c in evals if c.delta != 1.0 or (c.inputs, c.feedback, c.angles) != published]
+    assert {c.objects for c in switched} == {"seen"}
     assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
     # a training precedes the evaluations of its checkpoint
     order = [j.name for j in jobs]
@@ -76,9 +81,10 @@ def test_outputs_are_the_three_tables_and_the_figures(stored):
 def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path):
     args = ["reproduce", "--profile", "quick", "--dry-run", "--results", str(tmp_path)]
     result = runner.invoke(app, args, env={"COLUMNS": "200"})
-    assert result.exit_code == 0 and "201 jobs, 201 to run, about" in result.output  # 3 seeds by default
+    assert result.exit_code == 0 and "213 jobs, 213 to run, about" in result.output  # 3 seeds by default
     lines = {line.split()[0]: line.split()[1:] for line in result.output.splitlines() if line.strip()}
-    for label in ("vgl-lite-quick-d1", "fagl-lite-quick-d1", "fagl-lite-quick-d1-rgb", "fagl-lite-quick-d1-rgb-binary"):
+    labels = ("vgl-lite-quick-d1", "fagl-lite-quick-d1", "fagl-lite-quick-d1-rgb", "fagl-lite-quick-d1-rgb-binary")
+    for label in (*labels, "fagl-lite-quick-d1-turned"):
         assert lines[label][:4] == ["0,", "1,", "2", "3"], label  # seeds 0-2, one training each
 
 

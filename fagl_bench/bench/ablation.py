@@ -1,8 +1,9 @@
 """FAGL's ablations. Table III, the destruction-tolerance ablation: FAGL trained with C scaled by
 each delta (and by 1), every model evaluated under the base C (Section V-E). The component
 ablation (docs/design.md 7.19): FAGL with its depth encoder and its ADG feedback each switched
-off (`inputs` rgbd|rgb, `feedback` adg|binary), the grid trained and evaluated alike, and the
-effect of each component with its interval."""
+off (`inputs` rgbd|rgb, `feedback` adg|binary), and its one-pass angle head replaced by turned
+inputs (`angles` channels|turned, a control), the grid trained and evaluated alike, and the effect
+of each component with its interval."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import FEEDBACKS, INPUTS
+from fagl_bench.bench.profiles import ANGLES, FEEDBACKS, INPUTS
 from fagl_bench.bench.stats import METRICS, difference
 from fagl_bench.bench.tables import SummaryTable, object_set_name, stored_rows, summarize
 from fagl_bench.bench.versus import format_difference, strata, verdict
@@ -63,7 +64,8 @@ def evaluations(
     return configs
 
 
-COMPONENTS = {"inputs": INPUTS, "feedback": FEEDBACKS}  # FAGL's value first, then the one switched off
+COMPONENTS = {"inputs": INPUTS, "feedback": FEEDBACKS, "angles": ANGLES}  # FAGL's value first, then the other
+COLUMNS = {"inputs": "inputs", "feedback": "feedback_kind", "angles": "angles"}  # where rows record each
 
 
 def component_grid(components: list[str]) -> list[dict[str, str]]:
@@ -101,16 +103,19 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "co
 
 def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
     """What each component carries: FAGL minus FAGL with that component switched off (the other
-    as published), per scenario and metric, from FAGL's rows at one delta (their `inputs` and
-    `feedback_kind` columns), with the stratified interval and the verdict."""
+    as published), per scenario and metric, from FAGL's rows at one delta (their `inputs`,
+    `feedback_kind` and `angles` columns), with the stratified interval and the verdict."""
     published = {name: values[0] for name, values in COMPONENTS.items()}
-    column = {"inputs": "inputs", "feedback": "feedback_kind"}
+
+    def value(name: str) -> pd.Series:  # rows stored before a component existed hold FAGL's value
+        column = COLUMNS[name]
+        return rows[column].fillna(published[name]) if column in rows else pd.Series(published[name], rows.index)
 
     def variant(**switched) -> pd.DataFrame:
         wanted = {**published, **switched}
         keep = pd.Series(True, index=rows.index)
-        for name, value in wanted.items():
-            keep &= rows[column[name]] == value
+        for name, chosen in wanted.items():
+            keep &= value(name) == chosen
         return rows[keep]
 
     if rows.empty or not {"inputs", "feedback_kind"} <= set(rows):

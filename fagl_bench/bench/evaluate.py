@@ -50,6 +50,7 @@ class EvalConfig:
     explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
     inputs: str = "rgbd"  # FAGL's components (docs/design.md 7.19), as it was trained
     feedback: str = "adg"
+    angles: str = "channels"
 
     def validate(self) -> None:
         method_spec(self.method)
@@ -61,7 +62,7 @@ class EvalConfig:
         if self.deg_norm not in DEG_NORMS:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
         check_explore(self.explore, self.method if self.learned else None)
-        check_components(self.inputs, self.feedback, self.method)
+        check_components(self.inputs, self.feedback, self.method, self.angles)
 
     @property
     def learned(self) -> bool:
@@ -73,7 +74,7 @@ class EvalConfig:
         if not self.learned:
             return self.method
         workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
-        parts = components_suffix(self.inputs, self.feedback, "-")  # FAGL as published is unmarked
+        parts = components_suffix(self.inputs, self.feedback, "-", self.angles)  # FAGL as published is unmarked
         return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{parts}"
 
     @property
@@ -90,7 +91,7 @@ class EvalConfig:
         c = self
         return TrainConfig(
             c.method, c.profile, delta=c.delta, net=c.net, seed=c.seed, explore=c.explore, inputs=c.inputs,
-            feedback=c.feedback,
+            feedback=c.feedback, angles=c.angles,
         )  # fmt: skip
 
 
@@ -108,6 +109,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "delta": config.delta if config.learned else None,
         "inputs": config.inputs if method_spec(config.method).components else "",
         "feedback_kind": config.feedback if method_spec(config.method).components else "",
+        "angles": config.angles if method_spec(config.method).components else "",
         "scenario": config.scenario,
         "objects": config.objects,
         "seed": config.seed,

@@ -37,8 +37,9 @@ STAGES = ("blocks", "seen")
 # show a part (the default: exploration uniform over them, the greedy argmax restricted to them),
 # or anywhere in the workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
-INPUTS = ("rgbd", "rgb")  # FAGL's components (docs/design.md 7.19): RA-Net's inputs ...
-FEEDBACKS = ("adg", "binary")  # ... and its samples' labels; the first of each is FAGL as published
+INPUTS = ("rgbd", "rgb")  # FAGL's components (docs/design.md 7.19): RA-Net's inputs, ...
+FEEDBACKS = ("adg", "binary")  # ... its samples' labels ...
+ANGLES = ("channels", "turned")  # ... and its angle head; the first of each is FAGL as published
 # The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
 # paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
 # instead of spending half of it on random grasps (docs/design.md 7.6).
@@ -67,19 +68,20 @@ def check_explore(explore: str, method: str | None = None) -> None:
         raise FaglError(f"'{method}' samples its own training grasps (it does not explore); --explore does not apply")
 
 
-def check_components(inputs: str, feedback: str, method: str | None = None) -> None:
-    if inputs not in INPUTS:
-        raise FaglError(f"unknown --inputs '{inputs}': choose {' or '.join(INPUTS)}")
-    if feedback not in FEEDBACKS:
-        raise FaglError(f"unknown --feedback '{feedback}': choose {' or '.join(FEEDBACKS)}")
-    if method is not None and (inputs, feedback) != (INPUTS[0], FEEDBACKS[0]) and not method_spec(method).components:
-        raise FaglError(f"--inputs and --feedback switch FAGL's components; '{method}' has none")
+def check_components(inputs: str, feedback: str, method: str | None = None, angles: str = ANGLES[0]) -> None:
+    chosen = (("inputs", inputs, INPUTS), ("feedback", feedback, FEEDBACKS), ("angles", angles, ANGLES))
+    for name, value, values in chosen:
+        if value not in values:
+            raise FaglError(f"unknown --{name} '{value}': choose {' or '.join(values)}")
+    published = (inputs, feedback, angles) == (INPUTS[0], FEEDBACKS[0], ANGLES[0])
+    if method is not None and not published and not method_spec(method).components:
+        raise FaglError(f"--inputs, --feedback and --angles switch FAGL's components; '{method}' has none")
 
 
-def components_suffix(inputs: str, feedback: str, sep: str) -> str:
+def components_suffix(inputs: str, feedback: str, sep: str, angles: str = ANGLES[0]) -> str:
     """'' for FAGL as published; else the switched components, as run ids and labels name them."""
-    switched = [value for value, default in ((inputs, INPUTS[0]), (feedback, FEEDBACKS[0])) if value != default]
-    return "".join(sep + value for value in switched)
+    pairs = ((inputs, INPUTS[0]), (feedback, FEEDBACKS[0]), (angles, ANGLES[0]))
+    return "".join(sep + value for value, default in pairs if value != default)
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,7 @@ class TrainConfig:
     explore: str = "parts"
     inputs: str = "rgbd"
     feedback: str = "adg"
+    angles: str = "channels"
 
     def validate(self) -> None:
         spec = method_spec(self.method)
@@ -111,7 +114,7 @@ class TrainConfig:
             raise FaglError(f"--delta scales a destruction tolerance; '{self.method}' has none")
         check_net(self.net)
         check_explore(self.explore, self.method)
-        check_components(self.inputs, self.feedback, self.method)
+        check_components(self.inputs, self.feedback, self.method, self.angles)
         if self.seed < 0:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.checkpoint_every < 1:
@@ -136,7 +139,7 @@ class TrainConfig:
         grasps = f"_{self.grasps}" if self.grasps else ""
         explore = f"__{self.explore}" if method_spec(self.method).explores else ""
         budget = f"{self.profile}{stage}{grasps}"
-        parts = components_suffix(self.inputs, self.feedback, "__")
+        parts = components_suffix(self.inputs, self.feedback, "__", self.angles)
         return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{parts}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):
@@ -144,6 +147,6 @@ class TrainConfig:
         networks on `device` (an execution setting, like the thread count: not part of the run)."""
         spec = method_spec(self.method)
         config = spec.make_config(
-            self.net, self.delta, EPSILON_DECAY[self.profile], self.explore, self.inputs, self.feedback
+            self.net, self.delta, EPSILON_DECAY[self.profile], self.explore, self.inputs, self.feedback, self.angles
         )
         return spec.make(self.seed, config, world, device)

@@ -115,13 +115,14 @@ def plan(
 
 def variants(method: str) -> list[dict]:
     """The trainings of a method in the study: as published ({}), and for FAGL also Table III's
-    tolerances and the grid of its components switched off (seen workpieces only)."""
+    tolerances, the grid of its components switched off and the turned-input control of its angle
+    head (seen workpieces only)."""
     if method != "fagl":
         return [{}]
     from fagl_bench.bench.ablation import component_grid
 
     grid = component_grid(["inputs", "feedback"])[1:]  # the first is FAGL as published
-    return [{}, *({"delta": d} for d in ABLATION_DELTAS), *grid]
+    return [{}, *({"delta": d} for d in ABLATION_DELTAS), *grid, {"angles": "turned"}]
 
 
 def by_label(jobs: list[Job]) -> dict[str, list[Job]]:
@@ -131,7 +132,7 @@ def by_label(jobs: list[Job]) -> dict[str, list[Job]]:
         config = job.config
         if job.kind == "train":
             options = dict(profile=config.profile, net=config.net, delta=config.delta, explore=config.explore)
-            options.update(inputs=config.inputs, feedback=config.feedback)
+            options.update(inputs=config.inputs, feedback=config.feedback, angles=config.angles)
             config = EvalConfig(config.method, "single", **options)
         groups.setdefault(config.label, []).append(job)
     return groups

@@ -53,7 +53,7 @@ def table_label(rows: pd.DataFrame) -> pd.Series:
 def published(rows: pd.DataFrame) -> pd.Series:
     """Rows of no component ablation (docs/design.md 7.19): what Tables I-III and the verdict read."""
     switched = pd.Series(False, index=rows.index)
-    for column, off in (("inputs", "rgb"), ("feedback_kind", "binary")):
+    for column, off in (("inputs", "rgb"), ("feedback_kind", "binary"), ("angles", "turned")):
         if column in rows:
             switched |= rows[column] == off
     return ~switched
@@ -111,7 +111,7 @@ def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
     parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
-    if {"rgb", "binary"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
+    if {"rgb", "binary", "turned"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
         return None
     tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]
     if tolerance and tolerance[0] != "d1":
