@@ -3,9 +3,11 @@
     python benchmarks/angle_probe.py [--scenario single] [--scenes 15] [--methods fagl:0,aspn:0,vgl:0]
                                      [--profile quick] [--results results]
 
-For each trained checkpoint (method:seed, the --profile's training, lite net, in --results) and each of the
-first fixed evaluation scenes (seen workpieces), the method's greedy cell is taken from its
-affordance, and every angle channel at that cell is checked with the analytic antipodal test
+A method may carry FAGL's angle head as a third field: `fagl:0:turned` is the turned-input
+control (docs/design.md 7.19). For each trained checkpoint (method:seed, the --profile's
+training, lite net, in --results) and each of the first fixed evaluation scenes (seen
+workpieces), the method's greedy cell is taken from its affordance, and every angle channel at
+that cell is checked with the analytic antipodal test
 (`sim/antipodal.py`, privileged: used here for analysis only). Printed per method: how often
 the greedy cell lies on a part, how often its chosen angle is antipodal, the share of antipodal
 angles at that cell (what a random angle would get), and the correlation over angles between
@@ -71,11 +73,11 @@ def main() -> None:
     print(f"{args.scenario} / seen, first {len(scenes)} fixed scenes, greedy cell of each {args.profile} method")
     with World(DEFAULT_WORLD) as world:
         for item in args.methods.split(","):
-            name, seed = item.split(":")
+            name, seed, *angles = item.split(":")
             if name == "fcgqcnn":  # 16 angle bins over 180 deg and its own depths: not this probe's grasps
                 print(f"  {item:10s} not probed (its grasps choose their depth and span 180 deg)")
                 continue
-            config = TrainConfig(name, args.profile, seed=int(seed))
+            config = TrainConfig(name, args.profile, seed=int(seed), angles=angles[0] if angles else "channels")
             try:
                 method = load_trained(args.results, config)
             except Exception as exc:  # a checkpoint not trained yet: say so and go on
