@@ -73,13 +73,12 @@ class FaglMethod(DqnAgent):
         color, depth = to_tensors(obs.color[None], obs.depth[None], self.device)
         return turned_values(self.dqn.q_values, color, depth, N_ANGLES).cpu().numpy()
 
-    def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
+    def sample(self, obs: Observation, pixel: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """With turned inputs, the grasp turned to channel 0 at the centre (`learning/turned.py`)."""
         if not self.turned:
-            return super().record(attempt, obs, obs_after)
+            return super().sample(obs, pixel)
         flip = bool(np.random.default_rng([self.context.seed, self.grasps_seen, 0x7E]).integers(2))
-        color, depth, pixel = turned_sample(obs.color, obs.depth, attempt.grasp.pixel, N_ANGLES, flip)
-        self.replay.add(color, depth, pixel, self.label(attempt))
-        self.grasps_seen += 1
+        return turned_sample(obs.color, obs.depth, pixel, N_ANGLES, flip)
 
     def label(self, attempt: Attempt) -> float:
         """The ADG-augmented feedback (Eq. 9) of an attempt under this method's tolerance (with

@@ -60,8 +60,13 @@ class DqnAgent(AffordanceAgent):
         color, depth = to_tensors(obs.color[None], obs.depth[None], self.device)
         return self.dqn.q_values(color, depth)[0].cpu().numpy()
 
+    def sample(self, obs: Observation, pixel: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """What the replay keeps of an executed grasp: the heightmaps it was chosen on and its
+        (row, col, angle)."""
+        return obs.color, obs.depth, pixel
+
     def record(self, attempt: Attempt, obs: Observation, obs_after: Observation) -> None:
-        self.replay.add(obs.color, obs.depth, attempt.grasp.pixel, self.label(attempt))
+        self.replay.add(*self.sample(obs, attempt.grasp.pixel), self.label(attempt))
         self.grasps_seen += 1
 
     def update(self) -> dict[str, float]:
