@@ -15,7 +15,7 @@ import argparse
 import torch
 
 from fagl_bench.bench.latency import measure_latency
-from fagl_bench.methods import REGISTRY
+from fagl_bench.registry import methods as registered_methods
 
 PAPER_MS = {"fagl": 14.0, "aspn": 6.0, "vgl": 51.0, "ain": 2500.0, "fcgqcnn": 625.0}  # Section V, one GPU
 DESIGN = {
@@ -38,7 +38,7 @@ def main() -> None:
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads\n")
     print("| method | design | lite median ms (p90) | paper-net median ms (p90) | paper, GPU |")
     print("|---|---|---|---|---|")
-    for name, spec in REGISTRY.items():
+    for name, spec in registered_methods().items():
         lite = measure_latency(name, "lite", args.calls)
         cells = [f"{lite.median_ms:.1f} ({lite.p90_ms:.1f})", "-"]
         if spec.learned and not args.skip_paper and name != "fcgqcnn":  # GQ-CNN has one size

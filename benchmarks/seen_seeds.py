@@ -14,6 +14,7 @@ from pathlib import Path
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.bench.study import plan, run_study
 from fagl_bench.metrics import aadg, aadg_success, gsr
+from fagl_bench.registry import resolve_methods
 
 
 def main() -> None:
@@ -24,12 +25,11 @@ def main() -> None:
     parser.add_argument("--profile", default="quick")
     parser.add_argument("--method", action="append", default=None)
     args = parser.parse_args()
-    methods = args.method or ["fagl", "random"]
+    methods = resolve_methods(args.method or ["fagl", "random"])
     jobs = [
         job
         for job in plan(args.profile, args.seeds, methods=methods, results=args.results, workers=args.workers)
-        if job.config.delta == 1.0
-        and (job.config.inputs, job.config.feedback) == ("rgbd", "adg")  # FAGL as published, no grid
+        if not job.config.overrides  # FAGL as published: no tolerance, no component switched
         and (job.kind == "train" or job.config.objects == "seen")
     ]
     start = time.perf_counter()

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from functools import partial, wraps
+from functools import partial
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -13,9 +13,9 @@ import typer
 
 from fagl_bench import __version__
 from fagl_bench import options as opt
-from fagl_bench.errors import FaglError
+from fagl_bench.messages import one_line_errors
 from fagl_bench.norms import DEFAULT_DEG_NORM
-from fagl_bench.render import console, err_console, one_line_warnings
+from fagl_bench.render import console, err_console
 
 app = typer.Typer(
     name="fagl-bench",
@@ -24,22 +24,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-
-
-def one_line_errors(command: Callable) -> Callable:
-    """A library error ends the command with one `error:` line and exit code 1; a skipped user
-    object is one `warning:` line."""
-
-    @wraps(command)
-    def wrapper(*args, **kwargs):
-        with one_line_warnings():
-            try:
-                return command(*args, **kwargs)
-            except FaglError as exc:
-                err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-                raise typer.Exit(code=1) from None
-
-    return wrapper
 
 
 def command(function: Callable) -> Callable:
@@ -64,7 +48,7 @@ def main(
 
 @command
 def objects(
-    objects: opt.ObjectsOption = "seen",
+    objects: opt.ObjectSetOption = "seen",
     as_json: Annotated[bool, typer.Option("--json", help="Print a JSON list instead of a table.")] = False,
     fit_gripper: opt.FitOption = False,
 ) -> None:
@@ -82,7 +66,7 @@ def objects(
 
 @command
 def scenes(
-    scenario: Annotated[str, typer.Option(help="single, scattered or cluttered.")] = "cluttered",
+    scenario: opt.ScenarioOption = "cluttered",
     objects: opt.ObjectsOption = "seen",
     seed: Annotated[int, typer.Option(help="Scene seed; the committed evaluation scenes use seeds from 1000000.")] = 0,
     out: Annotated[Path, typer.Option(help="Folder for color.png, depth.png and scene.json.")] = Path("results/scenes"),
@@ -97,18 +81,25 @@ def scenes(
 
 
 @command
-def methods() -> None:
-    """List the registered methods: what they see and what their samples are labelled with."""
-    from fagl_bench.methods import REGISTRY
-    from fagl_bench.render import methods_table
+def methods(
+    config: opt.ConfigOption = None,
+) -> None:
+    """List the registered methods (plugins included, with the distribution each comes from): what
+    they see and what their samples are labelled with."""
+    from fagl_bench import registry
+    from fagl_bench.bench.profiles import PROTOCOL_FIELDS
+    from fagl_bench.render import config_table, methods_table
 
-    console.print(methods_table(REGISTRY.values()))
+    if config is None:
+        console.print(methods_table(registry.methods().values()))
+    else:
+        console.print(config_table(registry.method_spec(config), PROTOCOL_FIELDS))
 
 
 @command
 def run(
-    method: Annotated[str, typer.Option(help="Method name (see `fagl-bench methods`).")] = "random",
-    scenario: Annotated[str, typer.Option(help="single, scattered or cluttered.")] = "single",
+    method: opt.MethodOption = "random",
+    scenario: opt.ScenarioOption = "single",
     objects: opt.ObjectsOption = "seen",
     attempts: Annotated[int, typer.Option(help="Attempts M to count (the paper: 30).")] = 30,
     seed: Annotated[int, typer.Option(help="Evaluation seed set (0: the committed scenes) and method seed.")] = 0,
@@ -118,11 +109,12 @@ def run(
     fit_gripper: opt.FitOption = False,
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
-    delta: opt.DeltaOption = 1.0,
+    delta: opt.DeltaOption = None,
     explore: opt.ExploreOption = "parts",
-    inputs: opt.InputsOption = "rgbd",
-    feedback: opt.FeedbackOption = "adg",
-    angles: opt.AnglesOption = "channels",
+    inputs: opt.InputsOption = None,
+    feedback: opt.FeedbackOption = None,
+    angles: opt.AnglesOption = None,
+    sets: opt.SetOption = [],  # noqa: B006
     workers: opt.WorkersOption = 1,
     ray: opt.RayOption = None,
     seeds: opt.SeedsOption = 1,
@@ -131,17 +123,14 @@ def run(
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
-    A learned method is evaluated from its checkpoint for (net, profile, delta, explore, seed), trained
-    first if there is none. An interrupted run resumes after the last scene it finished.
+    A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed),
+    trained first if there is none. An interrupted run resumes after the last scene it finished.
     """
-    from fagl_bench.bench.evaluate import EvalConfig
+    from fagl_bench import door
 
-    if seeds < 1:
-        raise FaglError(f"--seeds must be at least 1, got {seeds}")
-    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, delta=delta)
-    options.update(explore=explore, inputs=inputs, feedback=feedback, angles=angles)
-    for k in range(seed, seed + seeds):
-        config = EvalConfig(method, scenario, objects, attempts, k, **options)
+    fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
+    options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
+    for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
         _run(config, results, force, workers, ray, wait, device)
 
 
@@ -180,10 +169,7 @@ def table(
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
     by: Annotated[Optional[str], typer.Option(help="'outcome': break attempts down by outcome.")] = None,  # noqa: UP045
-    versus: Annotated[
-        Optional[str],  # noqa: UP045
-        typer.Option(help="Compare this method (or label) with every peer: differences, intervals, P(better)."),
-    ] = None,
+    versus: opt.VersusOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.bench import tables
@@ -212,13 +198,14 @@ def table(
 
 @command
 def ablate(
-    delta: Annotated[
-        list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
-    ] = [],  # noqa: B006
+    delta: opt.DeltasOption = [],  # noqa: B006
     component: opt.ComponentOption = [],  # noqa: B006
-    scenario: Annotated[list[str], typer.Option(help="Scenarios (default: all three).")] = [],  # noqa: B006
+    grid: opt.GridOption = [],  # noqa: B006
+    method: opt.MethodOption = "fagl",
+    sets: opt.SetOption = [],  # noqa: B006
+    scenario: opt.ScenariosOption = [],  # noqa: B006
     objects: opt.ObjectsOption = "seen",
-    attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
+    attempts: opt.AttemptsOption = 30,
     seed: Annotated[int, typer.Option(help="First seed.")] = 0,
     seeds: opt.SeedsOption = 1,
     net: opt.NetOption = "lite",
@@ -228,19 +215,23 @@ def ablate(
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C;
-    or, with --component, the grid of FAGL's components switched off and what each carries."""
+    with --component, the grid of FAGL's components switched off; with --grid, any learned method
+    over values of its config fields. Prints the grid and what each field carries."""
+    from fagl_bench import door
     from fagl_bench.bench import ablation
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label
     from fagl_bench.render import print_effects, summary_table
 
-    configs = ablation.plan_either(delta, component, scenario, objects, attempts, seed, seeds, net, profile)
-    for config in configs:
-        _run(config, results, workers=workers)
-    summary = ablation.summary(results, configs)
-    reference = paper_cells(summary.objects, ablation=True) if paper and delta else None
-    summary_table(summary, "Table III" if delta else "FAGL's components", reference, ablation_label)
-    effects = ablation.stored_effects(results, configs, components=bool(component))
+    options = dict(profile=profile, net=net)
+    template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
+    configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
+    summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
+    tolerance = list(fields) == ["delta"]
+    reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == "fagl" else None
+    title = "Table III" if tolerance else f"{template.method}: " + ", ".join(fields)
+    summary_table(summary, title, reference, ablation_label if tolerance else str)
+    effects = ablation.stored_effects(results, configs, fields)
     if not effects.empty:
         print_effects(effects)
 
@@ -249,23 +240,28 @@ def ablate(
 def reproduce(
     profile: opt.ProfileOption = "quick",
     seeds: opt.SeedsOption = 3,
-    attempts: Annotated[int, typer.Option(help="Attempts M per cell.")] = 30,
+    attempts: opt.AttemptsOption = 30,
     net: opt.NetOption = "lite",
     results: opt.ResultsOption = Path("results"),
     workers: opt.WorkersOption = 1,
     ray: opt.RayOption = None,
     device: opt.DeviceOption = "auto",
     explore: opt.ExploreOption = "parts",
-    method: Annotated[list[str], typer.Option(help="Only these methods (repeat; default: all).")] = [],  # noqa: B006
+    method: opt.MethodsOption = [],  # noqa: B006
+    sets: opt.SetOption = [],  # noqa: B006
     ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
     """The whole study: every method trained and evaluated on every scenario and object set at 3
     seeds, both ablations, the tables, FAGL against each peer, the figures. Resumable: run it again."""
+    from fagl_bench import door
     from fagl_bench.bench import study
+    from fagl_bench.registry import resolve_methods
     from fagl_bench.render import print_study, print_study_plan, report
 
-    jobs = study.plan(profile, seeds, attempts, net, results, workers, method, device, ray, explore, ablations)
+    specs = resolve_methods(method)
+    fields = door.overrides(sets)
+    jobs = study.plan(profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
@@ -284,30 +280,33 @@ def plot(
     scene: Annotated[int, typer.Option(help="fig5: which fixed evaluation scene (0 = the first).")] = 0,
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
-    delta: opt.DeltaOption = 1.0,
+    delta: opt.DeltaOption = None,
     explore: opt.ExploreOption = "parts",
+    sets: opt.SetOption = [],  # noqa: B006
     results: opt.ResultsOption = Path("results"),
     out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("results/figures"),
 ) -> None:
     """Figures from the stored rows and logs (and, for fig5, one grasp executed for the picture)."""
-    from fagl_bench.bench.evaluate import EvalConfig
+    from fagl_bench import door
     from fagl_bench.bench.plots import make_plots
     from fagl_bench.render import print_figures
 
-    fig5 = EvalConfig(method, scenario, objects, 1, profile=profile, net=net, delta=delta, explore=explore)
+    fields = door.overrides(sets, delta=delta)
+    fig5 = door.evaluations(method, scenario, objects, 1, 0, 1, fields, profile=profile, net=net, explore=explore)[0]
     print_figures(make_plots(kind, results, out, objects, fig5, scene))
 
 
 @command
 def train(
-    method: Annotated[str, typer.Option(help="A learned method (see `fagl-bench methods`).")] = "fagl",
+    method: opt.MethodOption = "fagl",
     stage: Annotated[Optional[str], typer.Option(help="Train only this stage: blocks or seen.")] = None,  # noqa: UP045
     grasps: Annotated[Optional[int], typer.Option(help="Override the budget (per stage).")] = None,  # noqa: UP045
-    delta: opt.DeltaOption = 1.0,
+    delta: opt.DeltaOption = None,
     explore: opt.ExploreOption = "parts",
-    inputs: opt.InputsOption = "rgbd",
-    feedback: opt.FeedbackOption = "adg",
-    angles: opt.AnglesOption = "channels",
+    inputs: opt.InputsOption = None,
+    feedback: opt.FeedbackOption = None,
+    angles: opt.AnglesOption = None,
+    sets: opt.SetOption = [],  # noqa: B006
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
@@ -318,14 +317,13 @@ def train(
     device: opt.DeviceOption = "auto",
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
-    from fagl_bench.bench.profiles import TrainConfig
+    from fagl_bench import door
     from fagl_bench.bench.train import train as run_training
     from fagl_bench.render import print_training, train_progress
 
-    config = TrainConfig(
-        method, profile, stage, grasps, delta, net, seed, checkpoint_every, explore, inputs, feedback, angles
-    )
-    config.validate()  # before the bar is drawn (the results folder is checked as training starts)
+    fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
+    options = dict(stage=stage, grasps=grasps, net=net, seed=seed, checkpoint_every=checkpoint_every, explore=explore)
+    config = door.training(method, fields, profile=profile, **options)  # validated before the bar is drawn
     try:
         with train_progress(config) as advance:
             result = run_training(config, results, on_grasp=advance, workers=workers, wait=wait, device=device)

@@ -9,8 +9,17 @@ class ObjectSetError(FaglError):
     """An unknown object set, a missing folder, or a file that is not a usable mesh."""
 
 
-class ObjectSetWarning(UserWarning):
+class SuiteWarning(UserWarning):
+    """Something the suite skipped and went on without; the CLI prints it as one `warning:` line."""
+
+
+class ObjectSetWarning(SuiteWarning):
     """A file in a user's folder that is skipped (not a usable part); its message is one line."""
+
+
+class PluginWarning(SuiteWarning):
+    """A method plugin that cannot be used (it fails to import, or is not a MethodSpec); the
+    built-in methods still work."""
 
 
 class ScenarioError(FaglError):

@@ -16,11 +16,11 @@ scored on 18 turned inputs, `learning/turned.py`).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Literal, get_args
 
 import numpy as np
 import torch
 
-from fagl_bench.bench.profiles import ANGLES, FEEDBACKS, INPUTS
 from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
 from fagl_bench.learning.ranet import NETS, RANet, to_tensors
 from fagl_bench.learning.turned import turned_sample, turned_values
@@ -28,17 +28,29 @@ from fagl_bench.methods import N_ANGLES, MethodContext
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.types import Attempt, Observation
 
+# FAGL's components (docs/design.md 7.19), as published first: RA-Net sees RGB-D, or RGB alone; its
+# samples carry Eq. 9's feedback, or binary success; RA-Net scores 18 angle channels, or one
+# channel on 18 turned inputs (a control). Each is a field of its config like any other.
+Inputs = Literal["rgbd", "rgb"]
+Feedback = Literal["adg", "binary"]
+Angles = Literal["channels", "turned"]
+INPUTS, FEEDBACKS, ANGLES = get_args(Inputs), get_args(Feedback), get_args(Angles)
+
 
 @dataclass(frozen=True)
 class FaglConfig(DqnAgentConfig):
-    inputs: str = INPUTS[0]  # FAGL's components (docs/design.md 7.19): RA-Net sees RGB-D, or RGB alone ...
-    feedback: str = FEEDBACKS[0]  # ... its samples carry Eq. 9's feedback, or binary success ...
-    angles: str = ANGLES[0]  # ... and RA-Net scores 18 angle channels, or one channel on 18 turned inputs
+    inputs: Inputs = "rgbd"
+    feedback: Feedback = "adg"
+    angles: Angles = "channels"
     delta: float = 1.0  # scale of the destruction tolerance C during training (Section V-E)
     adg_steps: str = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
     deg_norm: str = FeedbackConfig.deg_norm
     r: float = FeedbackConfig.r
     e: float = FeedbackConfig.e
+
+    def __post_init__(self) -> None:
+        if not self.delta > 0:
+            raise ValueError(f"delta must be a positive number, got {self.delta:g}")
 
     @property
     def labels(self) -> FeedbackConfig:

@@ -1,15 +1,17 @@
 """The Method protocol and the registry of methods by name.
 
 A method sees observations only (color and depth heightmaps) and proposes grasps; the harness
-executes them with the restorative manipulation and hands back the Attempt. A new method is one
-module and one `register` line below: its entry holds its class, its config class and the
-training defaults the harness applies to it. Only a method marked `privileged` (the oracle
-reference) is given the world, to read the simulator's true geometry.
+executes them with the restorative manipulation and hands back the Attempt. Everything about a
+method is one `MethodSpec`: its class, its config class and the training defaults the harness
+applies to it; `registry.py` finds them (the built-ins, a package's entry points, `module:attr`).
+Only a method marked `privileged` (the oracle reference) is given the world, to read the
+simulator's true geometry.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -26,7 +28,9 @@ NETS = ("lite", "paper")  # every learned method's network: a small backbone (CP
 
 
 class Method(Protocol):
-    """What the harness calls (docs/design.md 6.5). Learned methods also have `epsilon`,
+    """What the harness calls (docs/design.md 6.5). The smallest method has `act` alone (and
+    optionally `begin_scene`): one that does not learn needs nothing else. Learned methods also
+    have `record`, `update`, `save`, `load`, `epsilon`,
     `last_explored` and `label(attempt) -> float` (the feedback their samples carry, logged while
     training); a policy-free learner (`offline_data`) has `training_grasp`, `labelled_sample` and
     `learn_from` instead of `record` (bench/collect.py)."""
@@ -130,42 +134,45 @@ class MethodSpec:
     inputs: str  # "RGB", "depth", "RGB-D", "simulator state"
     feedback: str  # what its samples are labelled with
     config: str | None = None  # "module:Class" of its hyperparameters; None: it does not learn
-    tolerance: bool = False  # its labels follow a destruction tolerance C x delta (train --delta)
+    tolerance: bool = False  # its config's `delta` scales a destruction tolerance C (train --delta, Table III)
     explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and grasp_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
-    components: bool = False  # its components switch for an ablation (FAGL: --inputs, --feedback, --angles)
+    # config fields whose value alone names a run (`__rgb`, not `__inputs=rgb`), each with the row
+    # column that records it: FAGL's components, as run ids and rows have named them since 0.4
+    tags: tuple[tuple[str, str], ...] = ()
+    origin: str = "fagl-bench"  # where it comes from: a plugin's distribution, or the `module:attr` named
 
     @property
     def learned(self) -> bool:
         return self.config is not None
 
-    def make_config(
-        self,
-        net: str = "lite",
-        delta: float = 1.0,
-        epsilon_decay: float | None = None,
-        explore: str | None = None,
-        inputs: str = "rgbd",
-        feedback: str = "adg",
-        angles: str = "channels",
-    ):
-        """Its hyperparameters for a net, a tolerance scale, an exploration schedule, where its
-        grasps land ('parts': exploration uniform over the cells that show a part, greedy grasps
-        restricted to them; 'workspace': anywhere), and (a method with `components`) its inputs,
-        feedback and angle head."""
+    @property
+    def config_class(self) -> type | None:
+        return None if self.config is None else _load(self.config)
+
+    def make_config(self, net: str = "lite", epsilon_decay: float | None = None, explore: str | None = None,
+                    overrides: tuple = ()):  # fmt: skip
+        """Its hyperparameters for a net, an exploration schedule, where its grasps land ('parts':
+        exploration uniform over the cells that show a part, greedy grasps restricted to them;
+        'workspace': anywhere), and the fields a run sets (`knobs.resolve`'s canonical overrides)."""
+        from dataclasses import fields
+
+        from fagl_bench.knobs import apply
+
         if self.config is None:
             raise FaglError(f"'{self.name}' does not learn; it has no training options")
         options: dict = {"net": net}
-        if self.tolerance:
-            options["delta"] = delta
         if self.explores and epsilon_decay is not None:
             options["epsilon_decay"] = epsilon_decay
         if self.explores and explore is not None:
             options["grasp_on_parts"] = explore == "parts"
-        if self.components:
-            options.update(inputs=inputs, feedback=feedback, angles=angles)
-        return _load(self.config)(**options)
+        cls = self.config_class
+        has = {f.name for f in fields(cls)}  # a plugin's config need not have a net
+        try:
+            return apply(cls(**{k: v for k, v in options.items() if k in has}), overrides)
+        except (ValueError, TypeError) as exc:  # the config's own check of a value
+            raise FaglError(f"'{self.name}': {exc}") from None
 
     def make(
         self, seed: int = 0, config: object | None = None, world: object | None = None, device: str = "cpu"
@@ -174,10 +181,18 @@ class MethodSpec:
         return self.build(MethodContext(seed=seed, world=world, device=device), config)
 
     def build(self, context: MethodContext, config: object | None = None) -> Method:
+        """`Class(context, config)` for a learner, `Class(context)` otherwise (or `Class()` for a
+        class that takes nothing)."""
         if not self.privileged:
             context = MethodContext(context.seed, context.workspace, context.gripper, None, context.device)
         cls = _load(self.target)
-        return cls(context) if config is None else cls(context, config)
+        if config is not None:
+            return cls(context, config)
+        try:
+            takes = bool(inspect.signature(cls).parameters)
+        except (TypeError, ValueError):  # a class whose signature cannot be read: the protocol's form
+            takes = True
+        return cls(context) if takes else cls()
 
     def training_workers(self, workers: int) -> int:
         """The processes a training of this method can use when `workers` are at hand: all of
@@ -188,63 +203,3 @@ class MethodSpec:
 def _load(target: str):
     module, attr = target.split(":")
     return getattr(importlib.import_module(module), attr)
-
-
-REGISTRY: dict[str, MethodSpec] = {}
-
-
-def register(spec: MethodSpec) -> MethodSpec:
-    """Add a method to the registry (a new method is one module and one `register` line)."""
-    if spec.name in REGISTRY:
-        raise ValueError(f"a method named '{spec.name}' is already registered")
-    REGISTRY[spec.name] = spec
-    return spec
-
-
-register(MethodSpec(
-    "random", "baselines.references:RandomMethod",
-    "uniform over object pixels and the 18 angles (the floor)", "depth", "none",
-))
-register(MethodSpec(
-    "fagl", "fagl_bench.fagl:FaglMethod",
-    "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
-    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True, components=True,
-))
-register(MethodSpec(
-    "vgl", "baselines.vgl:VglMethod",
-    "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD", "RGB-D", "binary (success)",
-    config="baselines.vgl:VglConfig", explores=True,
-))
-register(MethodSpec(
-    "ain", "baselines.ain:AinMethod",
-    "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels", "RGB",
-    "binary, corrective relabelling",
-    config="baselines.ain:AinConfig", explores=True,
-))
-register(MethodSpec(
-    "aspn", "baselines.aspn:AspnMethod",
-    "ASPN-style: one pass from RGB to an affordance over (position, angle)", "RGB", "binary (success)",
-    config="baselines.aspn:AspnConfig", explores=True,
-))
-register(MethodSpec(
-    "fcgqcnn", "baselines.fcgqcnn:FcGqcnnMethod",
-    "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4", "depth",
-    "analytic antipodal labels",
-    config="baselines.fcgqcnn:FcGqcnnConfig", offline_data=True,
-))
-register(MethodSpec(
-    "oracle", "baselines.references:OracleMethod",
-    "analytic antipodal choice on the true geometry (the ceiling)", "simulator state", "none",
-    privileged=True,
-))
-
-
-def method_spec(name: str) -> MethodSpec:
-    if name not in REGISTRY:
-        raise FaglError(f"unknown method '{name}': choose one of {', '.join(REGISTRY)}")
-    return REGISTRY[name]
-
-
-def make_method(name: str, context: MethodContext, config: object | None = None) -> Method:
-    """Build a method by name; only a privileged method keeps the world in its context."""
-    return method_spec(name).build(context, config)

@@ -9,9 +9,19 @@ import typer
 
 from fagl_bench.norms import DEG_NORMS
 
-ObjectsOption = Annotated[
-    str,
-    typer.Option("--objects", "--set", help="Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."),
+OBJECTS_HELP = "Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."
+ObjectsOption = Annotated[str, typer.Option("--objects", help=OBJECTS_HELP)]
+ObjectSetOption = Annotated[str, typer.Option("--objects", "--set", help=OBJECTS_HELP)]  # `objects --set seen`
+SetOption = Annotated[
+    list[str],
+    typer.Option(
+        "--set",
+        help="Set a field of the method's config: FIELD=VALUE (repeat; dotted for nested, e.g. dqn.lr=3e-4; "
+        "see `fagl-bench methods --config NAME`).",
+    ),
+]
+MethodOption = Annotated[
+    str, typer.Option(help="Method: a name (see `fagl-bench methods`) or module:attr naming a MethodSpec.")
 ]
 FitOption = Annotated[bool, typer.Option("--fit-gripper", help="Scale user meshes so their longest side is 8 cm.")]
 DegNormOption = Annotated[
@@ -20,7 +30,10 @@ DegNormOption = Annotated[
 ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
 NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
 ProfileOption = Annotated[str, typer.Option(help="Training budget: smoke, quick or paper.")]
-DeltaOption = Annotated[float, typer.Option(help="Scale of the destruction tolerance C during training.")]
+DeltaOption = Annotated[
+    Optional[float],  # noqa: UP045 - typer reads the annotation
+    typer.Option(help="Scale of the destruction tolerance C during training (FAGL's delta; --set delta=...)."),
+]
 SeedsOption = Annotated[
     int, typer.Option(help="Run K seeds from --seed on (training seeds and disjoint evaluation scene sets).")
 ]
@@ -43,14 +56,20 @@ WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
 ]
 InputsOption = Annotated[
-    str, typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; an ablation).")
+    Optional[str],  # noqa: UP045
+    typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; --set inputs=...)."),
 ]
 FeedbackOption = Annotated[
-    str, typer.Option(help="FAGL's feedback: adg (Eq. 9) or binary (1 for a success, 0 otherwise; an ablation).")
+    Optional[str],  # noqa: UP045
+    typer.Option(help="FAGL's feedback: adg (Eq. 9) or binary (1 for a success, 0 otherwise; --set feedback=...)."),
 ]
 AnglesOption = Annotated[
-    str,
-    typer.Option(help="FAGL's angle head: channels (RA-Net's 18, as published) or turned (one, on 18 turned inputs)."),
+    Optional[str],  # noqa: UP045
+    typer.Option(help="FAGL's angle head: channels (RA-Net's 18) or turned (one on 18 turned inputs; --set angles=)."),
+]
+GridOption = Annotated[
+    list[str],
+    typer.Option(help="A field of the method's config and its values: FIELD=V1,V2 (repeat); the first is the base."),
 ]
 ComponentOption = Annotated[
     list[str],
@@ -58,4 +77,21 @@ ComponentOption = Annotated[
 ]
 TrainWorkersOption = Annotated[
     int, typer.Option(help="Processes playing the training scenes (methods whose data is policy-free).")
+]
+VersusOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option(help="Compare this method (or label) with every peer: differences, intervals, P(better)."),
+]
+DeltasOption = Annotated[
+    list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
+]
+MethodsOption = Annotated[
+    list[str], typer.Option(help="Only these methods (repeat; names or module:attr; default: all registered).")
+]
+AttemptsOption = Annotated[int, typer.Option(help="Attempts M per cell.")]
+ScenarioOption = Annotated[str, typer.Option(help="single, scattered or cluttered.")]
+ScenariosOption = Annotated[list[str], typer.Option(help="Scenarios (default: all three).")]
+ConfigOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option("--config", help="Print this method's config fields (for --set), types and defaults."),
 ]

@@ -6,7 +6,6 @@ callbacks) and draws them; it computes nothing the library does not already retu
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -16,27 +15,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from fagl_bench.errors import ObjectSetWarning
-
 console = Console()
 err_console = Console(stderr=True)
-
-
-@contextmanager
-def one_line_warnings() -> Iterator[None]:
-    """The suite's own warnings (a skipped user object) as one `warning:` line each."""
-    show = warnings.showwarning
-
-    def one_line(message, category, *rest, **kw):
-        if not issubclass(category, ObjectSetWarning):
-            return show(message, category, *rest, **kw)
-        err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
-
-    warnings.showwarning = one_line
-    try:
-        yield
-    finally:
-        warnings.showwarning = show
 
 
 def wide(width: int) -> Console:
@@ -83,10 +63,26 @@ def scene_table(report, seed: int) -> Table:
 
 def methods_table(specs) -> Table:
     table = Table(title="methods")
-    for col in ("method", "inputs", "feedback", "learned", "description"):
+    for col in ("method", "inputs", "feedback", "learned", "from", "description"):
         table.add_column(col, no_wrap=col != "description")
     for spec in specs:
-        table.add_row(spec.name, spec.inputs, spec.feedback, "yes" if spec.learned else "no", spec.description)
+        learned = "yes" if spec.learned else "no"
+        table.add_row(spec.name, spec.inputs, spec.feedback, learned, spec.origin, spec.description)
+    return table
+
+
+def config_table(spec, reserved: dict[str, str]) -> Table | Text:
+    """A method's config fields (what `--set FIELD=VALUE` takes): type and default; the fields
+    the harness sets itself name the option that sets them."""
+    from fagl_bench.knobs import knobs
+
+    if not spec.learned:
+        return Text(f"'{spec.name}' does not learn: it has no config fields")
+    table = Table(title=f"{spec.name}: {spec.config} (--set FIELD=VALUE)")
+    for col in ("field", "type", "default", "set by"):
+        table.add_column(col)
+    for path, knob in knobs(spec.config_class).items():
+        table.add_row(path, knob.type_name, repr(knob.default), reserved.get(path, "--set"))
     return table
 
 

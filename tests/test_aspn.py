@@ -2,7 +2,8 @@ import numpy as np
 import torch
 
 from baselines.aspn import AffordanceSpaceNet, AspnMethod
-from fagl_bench.methods import REGISTRY, MethodContext, make_method, method_spec
+from fagl_bench.methods import MethodContext
+from fagl_bench.registry import REGISTRY, make_method, method_spec
 from fagl_bench.types import Observation
 from tests.helpers import make_attempt
 

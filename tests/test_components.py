@@ -6,12 +6,13 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.ablation import component_grid, plan_components
+from fagl_bench.bench.ablation import component_grid, field_effects, variants
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.ranet import NETS, RANet
+from fagl_bench.registry import method_spec
 
 from .helpers import make_attempt
 from .test_cli import assert_one_line_error
@@ -29,10 +30,10 @@ def test_rgb_inputs_feed_ranet_no_depth():
 
 
 def test_binary_feedback_labels_success_alone():
-    grid = {(v["inputs"], v["feedback"]) for v in component_grid(["inputs", "feedback"])}
-    assert grid == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}
+    grid = [(v["inputs"], v["feedback"]) for v in variants(component_grid(method_spec("fagl"), ["feedback", "inputs"]))]
+    assert grid == [("rgbd", "adg"), ("rgbd", "binary"), ("rgb", "adg"), ("rgb", "binary")]  # FAGL's first
     adg = TrainConfig("fagl", "smoke").build()
-    binary = TrainConfig("fagl", "smoke", feedback="binary").build()
+    binary = TrainConfig("fagl", "smoke", overrides={"feedback": "binary"}).build()
     clean, sloppy = make_attempt(True, deg_union=0.0), make_attempt(True, deg_union=0.8)
     assert adg.label(clean) == 2.0 and adg.label(sloppy) == 0.5  # Eq. 9
     assert binary.label(clean) == binary.label(sloppy) == 1.0 and binary.label(make_attempt(False)) == 0.0
@@ -40,14 +41,16 @@ def test_binary_feedback_labels_success_alone():
 
 def test_components_are_fagls_alone_and_named_in_ids_and_labels():
     assert TrainConfig("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # unchanged as published
-    assert TrainConfig("fagl", inputs="rgb", feedback="binary").run_id.endswith("__parts__rgb__binary__seed0")
-    assert EvalConfig("fagl", "single", inputs="rgb").label == "fagl-lite-quick-d1-rgb"
-    with pytest.raises(FaglError, match="'aspn' has none"):
-        TrainConfig("aspn", feedback="binary").validate()
-    with pytest.raises(FaglError, match="unknown --inputs"):
-        TrainConfig("fagl", inputs="depth").validate()
+    both = TrainConfig("fagl", overrides={"feedback": "binary", "inputs": "rgb"})  # named in FAGL's order
+    assert both.run_id == "fagl__quick__lite__delta1__parts__rgb__binary__seed0"
+    assert EvalConfig("fagl", "single", overrides={"inputs": "rgb"}).label == "fagl-lite-quick-d1-rgb"
+    assert EvalConfig("fagl", "single", overrides={"inputs": "rgbd"}).overrides == ()  # a default names nothing
+    with pytest.raises(FaglError, match="'aspn' has no field 'feedback'"):
+        TrainConfig("aspn", overrides={"feedback": "binary"})
+    with pytest.raises(FaglError, match="inputs=depth: expected rgbd|rgb"):
+        TrainConfig("fagl", overrides={"inputs": "depth"})
     with pytest.raises(FaglError, match="unknown --component"):
-        plan_components(["depth"])
+        component_grid(method_spec("fagl"), ["depth"])
 
 
 @pytest.mark.slow
@@ -59,14 +62,23 @@ def test_the_two_by_two_grid_trains_four_distinct_configurations(tmp_path):
     assert len(trained) == 4 and len(set(trained)) == 4
     recorded = set()
     for run in (tmp_path / "runs").iterdir():
-        config = json.loads((run / "manifest.json").read_text())["config"]
+        config = json.loads((run / "manifest.json").read_text())["method"]["config"]
         recorded.add((config["inputs"], config["feedback"]))
     assert recorded == {("rgbd", "adg"), ("rgb", "adg"), ("rgbd", "binary"), ("rgb", "binary")}
+    assert trained == [  # the run ids FAGL's component grid has always had
+        "fagl__smoke__lite__delta1__parts__binary__seed0",
+        "fagl__smoke__lite__delta1__parts__rgb__binary__seed0",
+        "fagl__smoke__lite__delta1__parts__rgb__seed0",
+        "fagl__smoke__lite__delta1__parts__seed0",
+    ]
     assert "inputs: rgbd - rgb" in result.output and "feedback: adg - binary" in result.output
 
 
 def test_ablate_wants_deltas_or_components():
     assert_one_line_error(CliRunner().invoke(app, ["ablate"]), "needs --delta")
+    assert_one_line_error(CliRunner().invoke(app, ["ablate", "--grid", "dqn.lr=0.001"]), "two values or more")
+    twice = ["ablate", "--delta", "0.5", "--grid", "delta=1,2"]
+    assert_one_line_error(CliRunner().invoke(app, twice), "'delta' is in the grid twice")
 
 
 def _fagl_rows(delta: float, successes: list[int], deg_norm: str = "local-tol"):
@@ -80,6 +92,7 @@ def _fagl_rows(delta: float, successes: list[int], deg_norm: str = "local-tol"):
             rows.append(
                 {
                     "method": "fagl",
+                    "label": "fagl-lite-quick-d1",
                     "scenario": "single",
                     "seed": seed,
                     "delta": delta,
@@ -120,20 +133,21 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
 def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_channels():
     import pandas as pd
 
-    from fagl_bench.bench.ablation import component_effects
     from fagl_bench.bench.tables import paper_label, published
 
-    assert component_grid(["angles"]) == [{"angles": "channels"}, {"angles": "turned"}]
+    fagl = method_spec("fagl")
+    grid = component_grid(fagl, ["inputs", "feedback", "angles"])
+    assert grid == {"inputs": ["rgbd", "rgb"], "feedback": ["adg", "binary"], "angles": ["channels", "turned"]}
     old = _fagl_rows(1.0, [9, 8, 9])  # no `angles` column: written before the control existed
-    turned = _fagl_rows(1.0, [3, 2, 3]).assign(angles="turned")
+    turned = _fagl_rows(1.0, [3, 2, 3]).assign(angles="turned", label="fagl-lite-quick-d1-turned")
     rows = pd.concat([old, turned], ignore_index=True)
-    table = component_effects(rows).set_index("component")
+    table = field_effects(rows, EvalConfig("fagl", "single"), grid).set_index("component")
     assert table.loc["angles: channels - turned", "GSR"] == pytest.approx(26 / 30 - 8 / 30)
     assert table.loc["angles: channels - turned", "GSR verdict"] == "better"
     assert "inputs: rgbd - rgb" not in table.index  # no rgb rows: nothing to compare
     assert published(rows).sum() == len(old)  # Tables I-III read FAGL as published only
     assert paper_label("fagl-lite-quick-d1-turned") is None
-    with pytest.raises(FaglError, match="unknown --angles"):
-        TrainConfig("fagl", angles="sideways").validate()
-    with pytest.raises(FaglError, match="'vgl' has none"):
-        EvalConfig("vgl", "single", angles="turned").validate()
+    with pytest.raises(FaglError, match="angles=sideways: expected channels|turned"):
+        TrainConfig("fagl", overrides={"angles": "sideways"})
+    with pytest.raises(FaglError, match="'vgl' has no field 'angles'"):
+        EvalConfig("vgl", "single", overrides={"angles": "turned"})

@@ -15,7 +15,8 @@ from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.bench.train import load_trained, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.rotations import crop, rotate_pixel
-from fagl_bench.methods import REGISTRY, MethodContext, make_method, method_spec
+from fagl_bench.methods import MethodContext
+from fagl_bench.registry import REGISTRY, make_method, method_spec
 from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.types import Attempt, Observation
 from tests.helpers import make_attempt
@@ -196,8 +197,8 @@ def test_methods_are_all_registered_with_inputs_and_feedback():
     assert list(REGISTRY) == ["random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"]
     assert REGISTRY["vgl"].inputs == "RGB-D" and REGISTRY["ain"].inputs == "RGB"
     assert REGISTRY["fcgqcnn"].inputs == "depth" and "analytic" in REGISTRY["fcgqcnn"].feedback
-    with pytest.raises(FaglError, match="destruction tolerance"):
-        TrainConfig("vgl", "smoke", delta=0.5).validate()
+    with pytest.raises(FaglError, match="'vgl' has no field 'delta'"):
+        TrainConfig("vgl", "smoke", overrides={"delta": 0.5})
 
 
 @pytest.mark.parametrize("name", ["vgl", "ain", "fcgqcnn"])

@@ -4,7 +4,6 @@ registry's privileges, the hw DEG path, learned methods on several workers, and 
 from __future__ import annotations
 
 import multiprocessing
-from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -21,8 +20,9 @@ from fagl_bench.cli import app
 from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import FaglError
 from fagl_bench.fagl import FaglConfig, FaglMethod
-from fagl_bench.methods import MethodContext, RetryMemory, make_method
+from fagl_bench.methods import MethodContext, RetryMemory
 from fagl_bench.quality import FeedbackConfig
+from fagl_bench.registry import make_method
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 from fagl_bench.types import Grasp, Observation, deg_column
 from tests.helpers import make_attempt
@@ -131,9 +131,9 @@ def _stored_untrained_fagl(results, delta: float = 1.0) -> TrainConfig:
     """A FAGL checkpoint as training would store it (its weights untrained: these tests are about
     the harness around a checkpoint, not about learning)."""
     ResultStore.open(results)
-    config = TrainConfig("fagl", "smoke", delta=delta)
+    config = TrainConfig("fagl", "smoke", overrides={"delta": delta})
     method = config.build()
-    meta = {"train_config": asdict(config), "grasps_done": config.budget, "budget": config.budget}
+    meta = {"train_config": config.identity(), "grasps_done": config.budget, "budget": config.budget}
     meta["version"] = __version__
     method.save(final_checkpoint(results, config), meta)
     return config

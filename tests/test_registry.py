@@ -17,7 +17,8 @@ from fagl_bench.bench.run import run_benchmark
 from fagl_bench.bench.train import checkpoint_dir, load_trained
 from fagl_bench.cli import app
 from fagl_bench.learning.agent import AffordanceAgent
-from fagl_bench.methods import REGISTRY, MethodSpec, register
+from fagl_bench.methods import MethodSpec
+from fagl_bench.registry import REGISTRY, register
 
 from .test_cli import assert_one_line_error
 
@@ -86,13 +87,13 @@ def test_a_method_registered_in_one_line_trains_evaluates_and_is_listed(register
     assert TrainConfig("tallest", "quick").build().config.epsilon_decay == EPSILON_DECAY["quick"] != 0.9998
     assert trained.grasps_seen == train_config.budget and np.abs(trained.value).sum() > 0
     assert rows["g"].mean() == result.gsr
-    listed = CliRunner().invoke(app, ["methods"])
+    listed = CliRunner().invoke(app, ["methods"], env={"COLUMNS": "200"})
     assert "tallest" in listed.output and listed.exit_code == 0
 
 
 def test_its_entry_decides_what_training_accepts(registered, tmp_path):
     result = CliRunner().invoke(app, ["train", "--method", "tallest", "--delta", "2", "--results", str(tmp_path)])
-    assert_one_line_error(result, "'tallest' has none")
+    assert_one_line_error(result, "'tallest' has no field 'delta'; its fields: epsilon_start, epsilon_min, step")
     assert SPEC.training_workers(4) == 1  # it learns from its own grasps
     with pytest.raises(ValueError, match="already registered"):
         register(SPEC)

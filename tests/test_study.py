@@ -7,6 +7,7 @@ from fagl_bench.bench import study
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.run import run_benchmark
 from fagl_bench.cli import app
+from fagl_bench.registry import resolve_methods
 
 runner = CliRunner()
 
@@ -18,7 +19,8 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert sorted({(t.config.method, t.config.delta) for t in trains}) == [
         ("ain", 1.0), ("aspn", 1.0), ("fagl", 0.5), ("fagl", 1.0), ("fagl", 2.0), ("fcgqcnn", 1.0), ("vgl", 1.0),
     ]  # fmt: skip
-    grid = {(t.config.inputs, t.config.feedback, t.config.angles) for t in trains if t.config.method == "fagl"}
+    fagl = [t.config.method_config for t in trains if t.config.method == "fagl"]
+    grid = {(c.inputs, c.feedback, c.angles) for c in fagl if c.delta == 1.0}
     assert grid == {
         ("rgbd", "adg", "channels"), ("rgb", "adg", "channels"), ("rgbd", "binary", "channels"),
         ("rgb", "binary", "channels"), ("rgbd", "adg", "turned"),
@@ -26,9 +28,8 @@ def test_the_plan_is_every_method_scenario_and_object_set_plus_the_ablation():
     assert len(trains) == 5 + 2 + 3 + 1  # every learned method, Table III's deltas, the grid, the angle control
     # seven methods x scenarios x object sets, then Table III, the components and the control on seen workpieces
     assert len(evals) == 7 * 3 * 2 + 2 * 3 + 3 * 3 + 3
-    published = ("rgbd", "adg", "channels")
-    switched = [c for c in evals if c.delta != 1.0 or (c.inputs, c.feedback, c.angles) != published]
-    assert {c.objects for c in switched} == {"seen"}
+    switched = [c for c in evals if c.overrides]  # a tolerance or a component away from FAGL as published
+    assert {c.objects for c in switched} == {"seen"} and len(switched) == 2 * 3 + 3 * 3 + 3
     assert len(study.plan("quick", seeds=2)) == 2 * len(jobs)
     # a training precedes the evaluations of its checkpoint
     order = [j.name for j in jobs]
@@ -101,11 +102,9 @@ def test_plot_draws_every_figure(stored, tmp_path):
 
 
 def test_without_ablations_the_study_is_the_methods_as_published():
-    jobs = study.plan("paper", seeds=1, methods=["fagl", "vgl"], ablations=False)
+    jobs = study.plan("paper", seeds=1, methods=resolve_methods(["vgl", "fagl"]), ablations=False)
     trains = [j.config for j in jobs if j.kind == "train"]
-    assert [(t.method, t.delta, t.inputs, t.feedback) for t in trains] == [
-        ("fagl", 1.0, "rgbd", "adg"), ("vgl", 1.0, "rgbd", "adg"),
-    ]  # fmt: skip
+    assert [(t.method, t.delta, t.overrides) for t in trains] == [("fagl", 1.0, ()), ("vgl", 1.0, ())]
     assert len(jobs) == 2 + 2 * 3 * 2  # two trainings, each evaluated on every scenario and object set
 
 
@@ -117,3 +116,21 @@ def test_outputs_of_a_study_without_successes_or_fagl(tmp_path):
     folder = study.write_outputs(tmp_path, "quick", "lite", seeds=6)
     assert (folder / "table_I.md").exists() and (folder / "components.md").exists()
     assert not (folder / "deg_validation.png").exists() and not (folder / "versus_fagl_seen.md").exists()
+
+
+def test_a_training_whose_evaluations_are_all_stored_is_not_run_again(tmp_path):
+    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.registry import method_spec
+
+    jobs = study.plan("smoke", attempts=2, methods=[method_spec("aspn")], ablations=False, results=tmp_path)
+    training, evaluations = jobs[0], jobs[1:]
+    assert training.kind == "train" and len(evaluations) == 6
+    store = ResultStore.open(tmp_path)
+    for job in evaluations[:5]:  # rows carried over from another machine, no checkpoint beside them
+        store.write_manifest(job.name, {"run_id": job.name, "complete": True})
+    assert not study.unneeded(training, jobs, tmp_path)  # one evaluation is still to run: it needs the net
+    store.write_manifest(evaluations[5].name, {"run_id": evaluations[5].name, "complete": True})
+    assert study.unneeded(training, jobs, tmp_path)
+    ran = []
+    study.run_study(jobs, tmp_path, evaluate=lambda config: ran.append(config.run_id))
+    assert ran == [] and not (tmp_path / "checkpoints" / training.name).exists()

@@ -1,20 +1,25 @@
-"""FAGL's ablations. Table III, the destruction-tolerance ablation: FAGL trained with C scaled by
-each delta (and by 1), every model evaluated under the base C (Section V-E). The component
-ablation (docs/design.md 7.19): FAGL with its depth encoder and its ADG feedback each switched
-off (`inputs` rgbd|rgb, `feedback` adg|binary), and its one-pass angle head replaced by turned
-inputs (`angles` channels|turned, a control), the grid trained and evaluated alike, and the effect
-of each component with its interval."""
+"""Ablations: a method trained and evaluated over a grid of its config fields, and what each
+field carries (docs/design.md 7.19, 7.21).
+
+Table III, the destruction-tolerance ablation, is the grid over FAGL's `delta` (Section V-E):
+FAGL trained with C scaled by each delta (and by 1), every model evaluated under the base C. The
+component ablation is the grid over FAGL's `inputs` (rgbd|rgb), `feedback` (adg|binary) and
+`angles` (channels|turned, a control). `ablate --grid FIELD=V1,V2` is the same for any field of
+any learned method; the first value of each field is the baseline, and each other value's effect
+is the baseline minus the variant with that one field changed, with its stratified interval.
+"""
 
 from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 
+from fagl_bench import knobs
 from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import ANGLES, FEEDBACKS, INPUTS
 from fagl_bench.bench.stats import METRICS, difference
 from fagl_bench.bench.tables import SummaryTable, object_set_name, stored_rows, summarize
 from fagl_bench.bench.versus import format_difference, strata, verdict
@@ -33,53 +38,73 @@ def parse_delta(text: str) -> float:
     return value
 
 
-def plan(deltas: list[str], *where) -> list[EvalConfig]:
-    """The evaluations of the tolerance ablation, validated: delta 1 first, then each asked-for
-    delta; `where` is (scenarios, objects, attempts, seed, seeds, net, profile) as `evaluations` takes."""
-    scales = dict.fromkeys([1.0, *(parse_delta(text) for text in deltas)])
-    return evaluations([{"delta": d} for d in scales], *where)
+def delta_grid(deltas: list[str]) -> dict[str, list]:
+    """Table III's grid: delta 1 first, then each asked-for delta."""
+    return {"delta": list(dict.fromkeys([1.0, *(parse_delta(text) for text in deltas)]))}
+
+
+def component_grid(spec, components: list[str]) -> dict[str, list]:
+    """The grid over the named tagged fields of a method (FAGL's components), each over all its
+    choices with its default first, in the order the method tags them."""
+    tagged = [name for name, _column in spec.tags]
+    for name in components:
+        if name not in tagged:
+            raise FaglError(f"unknown --component '{name}': choose {' or '.join(tagged) or '(none: use --grid)'}")
+    return {name: list(knobs.choices(spec.config_class, name)) for name in tagged if name in components}
+
+
+def field_grid(items: list[str]) -> dict[str, list]:
+    """`--grid FIELD=V1,V2` texts as {field: [texts]}; each field needs two values or more."""
+    grid = {}
+    for path, text in knobs.parse_assignments(items, "--grid").items():
+        values = list(dict.fromkeys(v.strip() for v in text.split(",") if v.strip()))
+        if len(values) < 2:
+            raise FaglError(f"--grid {path}= needs two values or more, comma-separated")
+        grid[path] = values
+    return grid
+
+
+def plan(
+    template: EvalConfig, deltas: list[str], components: list[str], grid: list[str], scenarios: list[str], seeds: int
+) -> tuple[list[EvalConfig], dict[str, list]]:
+    """`ablate`: the grid of --delta (Table III), --component and --grid FIELD=V1,V2 together, and
+    its evaluations of the template's method, validated."""
+    fields: dict[str, list] = {}
+    parts = [delta_grid(deltas) if deltas else {}, component_grid(template.spec, components), field_grid(grid)]
+    for part in parts:
+        for name in part:
+            if name in fields:
+                raise FaglError(f"ablate: '{name}' is in the grid twice")
+        fields.update(part)
+    if not fields:
+        raise FaglError("ablate needs --delta (Table III), --component or --grid FIELD=V1,V2")
+    return evaluations(template, fields, scenarios, seeds), fields
+
+
+def variants(grid: dict[str, list]) -> list[dict]:
+    """Every combination of the grid's values, the baseline (each field's first) first."""
+    return [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
 
 
 def evaluations(
-    variants: list[dict],
-    scenarios: list[str] | None = None,
-    objects: str = "seen",
-    attempts: int = 30,
-    seed: int = 0,
-    seeds: int = 1,
-    net: str = "lite",
-    profile: str = "quick",
+    template: EvalConfig, grid: dict[str, list], scenarios: list[str] | None = None, seeds: int = 1
 ) -> list[EvalConfig]:
-    """FAGL's evaluations for each variant (EvalConfig options), scenario and seed, validated."""
+    """The evaluations of a grid: the template with each variant's fields set (over its own
+    overrides), on each scenario and seed from the template's, validated."""
     if seeds < 1:
         raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    if not template.learned:
+        raise FaglError(f"'{template.method}' does not learn; it has nothing to ablate")
+    base = dict(template.overrides)
     configs = [
-        EvalConfig("fagl", s, objects, attempts, k, profile=profile, net=net, **variant)
-        for variant in variants
+        replace(template, scenario=s, seed=k, overrides={**base, **variant})
+        for variant in variants(grid)
         for s in scenarios or SCENARIOS
-        for k in range(seed, seed + seeds)
+        for k in range(template.seed, template.seed + seeds)
     ]
     for config in configs:
         config.validate()
     return configs
-
-
-COMPONENTS = {"inputs": INPUTS, "feedback": FEEDBACKS, "angles": ANGLES}  # FAGL's value first, then the other
-COLUMNS = {"inputs": "inputs", "feedback": "feedback_kind", "angles": "angles"}  # where rows record each
-
-
-def component_grid(components: list[str]) -> list[dict[str, str]]:
-    """Every combination of the named components' values (the others at FAGL's), FAGL first."""
-    for name in components:
-        if name not in COMPONENTS:
-            raise FaglError(f"unknown --component '{name}': choose {' or '.join(COMPONENTS)}")
-    chosen = [name for name in COMPONENTS if name in components]
-    return [dict(zip(chosen, values)) for values in itertools.product(*(COMPONENTS[n] for n in chosen))]
-
-
-def plan_components(components: list[str], *where) -> list[EvalConfig]:
-    """The evaluations of the component grid, validated: FAGL as published first."""
-    return evaluations(component_grid(components), *where)
 
 
 def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "component") -> pd.DataFrame:
@@ -101,27 +126,24 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "co
     return pd.DataFrame(out)
 
 
-def component_effects(rows: pd.DataFrame) -> pd.DataFrame:
-    """What each component carries: FAGL minus FAGL with that component switched off (the other
-    as published), per scenario and metric, from FAGL's rows at one delta (their `inputs`,
-    `feedback_kind` and `angles` columns), with the stratified interval and the verdict."""
-    published = {name: values[0] for name, values in COMPONENTS.items()}
+def field_effects(rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list]) -> pd.DataFrame:
+    """What each field of the grid carries: the baseline (every field at its first value) minus
+    the variant with that one field at each other value, per scenario and metric, from the rows
+    of the template's method (selected by the labels of the two variants)."""
+    base = {name: values[0] for name, values in grid.items()}
+    extra = dict(template.overrides)
 
-    def value(name: str) -> pd.Series:  # rows stored before a component existed hold FAGL's value
-        column = COLUMNS[name]
-        return rows[column].fillna(published[name]) if column in rows else pd.Series(published[name], rows.index)
+    def of(variant: dict) -> pd.DataFrame:
+        label = replace(template, overrides={**extra, **variant}).label
+        return rows[rows["label"] == label] if "label" in rows else rows.iloc[:0]
 
-    def variant(**switched) -> pd.DataFrame:
-        wanted = {**published, **switched}
-        keep = pd.Series(True, index=rows.index)
-        for name, chosen in wanted.items():
-            keep &= value(name) == chosen
-        return rows[keep]
-
-    if rows.empty or not {"inputs", "feedback_kind"} <= set(rows):
-        return pd.DataFrame()
-    full = variant()
-    return effects([(f"{name}: {on} - {off}", full, variant(**{name: off})) for name, (on, off) in COMPONENTS.items()])
+    baseline = of(base)
+    pairs = [
+        (f"{name}: {values[0]} - {value}", baseline, of({**base, name: value}))
+        for name, values in grid.items()
+        for value in values[1:]
+    ]
+    return effects(pairs)
 
 
 def tolerance_effects(rows: pd.DataFrame) -> pd.DataFrame:
@@ -155,19 +177,23 @@ def grid_rows(results: Path, configs: list[EvalConfig]) -> pd.DataFrame:
     return rows[rows["label"].isin({c.label for c in configs}) & rows["seed"].isin({c.seed for c in configs})]
 
 
-def stored_effects(results: Path, configs: list[EvalConfig], components: bool) -> pd.DataFrame:
-    """What `ablate` compares among these stored evaluations: each component, or each tolerance."""
+def stored_effects(results: Path, configs: list[EvalConfig], grid: dict[str, list]) -> pd.DataFrame:
+    """What `ablate` compares among these stored evaluations: each tolerance (a grid over delta
+    alone, Table III's differences), or each field of the grid."""
     rows = grid_rows(results, configs)
-    return component_effects(rows) if components else tolerance_effects(rows)
+    if list(grid) == ["delta"] and configs[0].spec.tolerance:
+        return tolerance_effects(rows)
+    return field_effects(rows, configs[0], grid)
 
 
-def plan_either(deltas: list[str], components: list[str], *args) -> list[EvalConfig]:
-    """`ablate`: the tolerance ablation (--delta) or the component grid (--component), not both."""
-    if bool(deltas) == bool(components):
-        raise FaglError("ablate needs --delta (Table III) or --component (FAGL's components), not both")
-    return plan(deltas, *args) if deltas else plan_components(components, *args)
+def run(configs: list[EvalConfig], results: Path, evaluate) -> SummaryTable:
+    """Every evaluation of the grid (`evaluate(config)`, which trains first what has no
+    checkpoint), then the grid's table from the stored rows."""
+    for config in configs:
+        evaluate(config)
+    return summary(results, configs)
 
 
 def summary(results: Path, configs: list[EvalConfig]) -> SummaryTable:
-    """Table III (or the component grid) from the stored rows of exactly these evaluations."""
+    """Table III (or the grid) from the stored rows of exactly these evaluations."""
     return summarize(grid_rows(results, configs), object_set_name(configs[0].objects))

@@ -17,7 +17,6 @@ from __future__ import annotations
 import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future
-from dataclasses import asdict
 
 import numpy as np
 
@@ -89,7 +88,7 @@ class Collectors:
         if workers == 1:
             self._here = SceneCollector(config)
         else:
-            self._pool = spawn_pool(workers, _init_worker, (asdict(config),))
+            self._pool = spawn_pool(workers, _init_worker, (config,))
 
     def scenes(
         self, objects: str, scenario_of: Callable[[int], str], first: int, cap: Callable[[], int]
@@ -139,13 +138,13 @@ class Collectors:
 _COLLECTOR: SceneCollector | None = None
 
 
-def _init_worker(config: dict) -> None:
+def _init_worker(config: TrainConfig) -> None:
     global _COLLECTOR
     import torch
 
     torch.set_num_threads(1)  # the worker plays physics; the learner's process runs the net
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the learner's: it cancels the scenes
-    _COLLECTOR = SceneCollector(TrainConfig(**config))
+    _COLLECTOR = SceneCollector(config)
 
 
 def _play(objects: str, scenario: str, index: int, cap: int) -> tuple[int, list[dict]]:

@@ -14,15 +14,15 @@ import platform
 import subprocess
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
-from fagl_bench import __version__
+from fagl_bench import __version__, knobs
 from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.bench.profiles import TrainConfig, check_components, check_explore, components_suffix
+from fagl_bench.bench.profiles import MethodRun, TrainConfig
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.methods import Method, method_spec
+from fagl_bench.methods import Method, MethodSpec
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
 from fagl_bench.sim.camera import Camera
@@ -35,8 +35,13 @@ from fagl_bench.types import Attempt
 TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")
 
 
+# The rows' columns for config fields a method tags (MethodSpec.tags: FAGL's components); ''
+# for a method without them.
+TAG_COLUMNS = ("inputs", "feedback_kind", "angles")
+
+
 @dataclass(frozen=True)
-class EvalConfig:
+class EvalConfig(MethodRun):
     method: str
     scenario: str
     objects: str = "seen"
@@ -46,14 +51,11 @@ class EvalConfig:
     fit_gripper: bool = False
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
-    delta: float = 1.0  # learned methods: the tolerance scale they were trained with
     explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
-    inputs: str = "rgbd"  # FAGL's components (docs/design.md 7.19), as it was trained
-    feedback: str = "adg"
-    angles: str = "channels"
+    overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
+    spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def validate(self) -> None:
-        method_spec(self.method)
         load_scenario(self.scenario)
         if self.attempts <= 0:
             raise FaglError(f"--attempts must be a positive number, got {self.attempts}")
@@ -61,21 +63,7 @@ class EvalConfig:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.deg_norm not in DEG_NORMS:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
-        check_explore(self.explore, self.method if self.learned else None)
-        check_components(self.inputs, self.feedback, self.method, self.angles)
-
-    @property
-    def learned(self) -> bool:
-        return method_spec(self.method).learned
-
-    @property
-    def label(self) -> str:
-        """The method as it appears in tables: learned ones carry their net, profile and delta."""
-        if not self.learned:
-            return self.method
-        workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
-        parts = components_suffix(self.inputs, self.feedback, "-", self.angles)  # FAGL as published is unmarked
-        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{parts}"
+        self.check_method()
 
     @property
     def run_id(self) -> str:
@@ -90,9 +78,8 @@ class EvalConfig:
     def train_config(self) -> TrainConfig:
         c = self
         return TrainConfig(
-            c.method, c.profile, delta=c.delta, net=c.net, seed=c.seed, explore=c.explore, inputs=c.inputs,
-            feedback=c.feedback, angles=c.angles,
-        )  # fmt: skip
+            c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides, spec=c.spec
+        )
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
@@ -107,9 +94,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "net": config.net if config.learned else "",
         "profile": config.profile if config.learned else "",
         "delta": config.delta if config.learned else None,
-        "inputs": config.inputs if method_spec(config.method).components else "",
-        "feedback_kind": config.feedback if method_spec(config.method).components else "",
-        "angles": config.angles if method_spec(config.method).components else "",
+        **tag_columns(config),
         "scenario": config.scenario,
         "objects": config.objects,
         "seed": config.seed,
@@ -149,6 +134,14 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
     }
 
 
+def tag_columns(config: MethodRun) -> dict:
+    """The rows' tag columns: the value of each field the method tags, '' for the others."""
+    columns = dict.fromkeys(TAG_COLUMNS, "")
+    for name, column in config.spec.tags:
+        columns[column] = getattr(config.method_config, name)
+    return columns
+
+
 class SceneRunner:
     """Plays scenes of one evaluation configuration in one world: the unit of work of the protocol.
 
@@ -167,7 +160,7 @@ class SceneRunner:
         self.world = world or World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
         self.executor = RestorativeExecutor(self.world, self.camera)
-        self.method = method or method_spec(config.method).make(config.seed, world=self.world)
+        self.method = method or config.spec.make(config.seed, world=self.world)
 
     def play(
         self, scene_seed: int, cap: int, first_index: int = 0, on_attempt: Callable[[dict], None] | None = None
@@ -243,8 +236,9 @@ def manifest(
     return {
         "suite": "fagl-bench",
         "version": __version__,
-        "config": asdict(config),
+        "config": config.identity(),
         "run_id": config.run_id,
+        "method": method_record(config),
         "attempts_done": rows,
         "complete": complete,
         "scenes_done": list(scenes_done),
@@ -262,6 +256,17 @@ def manifest(
         },
         "git_commit": _git_commit(),
     }
+
+
+def method_record(config: MethodRun) -> dict:
+    """What a manifest or checkpoint records of the method: where it comes from and, for a
+    learned one, every field of its config as the run used it."""
+    spec = config.spec
+    record = {"name": spec.name, "target": spec.target, "origin": spec.origin}
+    if spec.learned:
+        record["config"] = asdict(config.method_config)
+        record["overrides"] = {path: value for path, value in config.overrides}
+    return record
 
 
 def _git_commit() -> str | None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import asdict
 from pathlib import Path
 
 from fagl_bench.bench.episode import PROTOCOL
@@ -21,11 +20,10 @@ from fagl_bench.bench.workers import check_workers, connect_ray, discard, in_ord
 _RUNNER: SceneRunner | None = None
 
 
-def _build_runner(config: dict, results: str | None, threads: int, device: str = "cpu") -> SceneRunner:
+def _build_runner(eval_config: EvalConfig, results: str | None, threads: int, device: str = "cpu") -> SceneRunner:
     import torch
 
     torch.set_num_threads(threads)
-    eval_config = EvalConfig(**config)
     method = None
     if eval_config.learned:
         from fagl_bench.bench.train import load_trained
@@ -34,7 +32,7 @@ def _build_runner(config: dict, results: str | None, threads: int, device: str =
     return SceneRunner(eval_config, method)
 
 
-def _init_worker(config: dict, results: str | None, threads: int, device: str) -> None:
+def _init_worker(config: EvalConfig, results: str | None, threads: int, device: str) -> None:
     global _RUNNER
     _RUNNER = _build_runner(config, results, threads, device)
 
@@ -64,7 +62,7 @@ def evaluate_parallel(
     threads = max(1, (os.cpu_count() or 1) // workers)
     play = _ray_scenes if ray_address else _local_scenes
     empty_scenes = 0
-    scenes = play(asdict(config), str(results), seeds, config.attempts, workers, threads, ray_address, device)
+    scenes = play(config, str(results), seeds, config.attempts, workers, threads, ray_address, device)
     try:
         for scene_seed, scene in scenes:
             if len(rows) >= config.attempts:
@@ -83,7 +81,7 @@ def evaluate_parallel(
 
 
 def _local_scenes(
-    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address, device: str
+    config: EvalConfig, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address, device: str
 ) -> Iterator[tuple[int, list[dict]]]:
     pool = spawn_pool(workers, _init_worker, (config, results, threads, device))
     # two scenes per worker in flight, so no worker idles while the oldest scene finishes
@@ -96,13 +94,14 @@ def _local_scenes(
 
 
 def _ray_scenes(
-    config: dict, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str, device: str
+    config: EvalConfig, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str,
+    device: str,
 ) -> Iterator[tuple[int, list[dict]]]:
     ray = connect_ray(address)
 
     @ray.remote(num_cpus=1, num_gpus=1 / workers if device == "cuda" else 0)  # the actors share a GPU
     class SceneWorker:
-        def __init__(self, config: dict, results: str, threads: int):
+        def __init__(self, config: EvalConfig, results: str, threads: int):
             self.runner = _build_runner(config, results, threads, device)
 
         def play(self, scene_seed: int, cap: int) -> tuple[int, list[dict]]:

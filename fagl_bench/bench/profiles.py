@@ -8,11 +8,14 @@ training seeds, below the test seeds, so training and evaluation never share a s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
+from fagl_bench import knobs
 from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import FaglError
-from fagl_bench.methods import NETS, method_spec
+from fagl_bench.methods import NETS, MethodSpec
+from fagl_bench.registry import method_spec
 from fagl_bench.sim.scenes import SCENARIOS
 
 
@@ -37,9 +40,13 @@ STAGES = ("blocks", "seen")
 # show a part (the default: exploration uniform over them, the greedy argmax restricted to them),
 # or anywhere in the workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
-INPUTS = ("rgbd", "rgb")  # FAGL's components (docs/design.md 7.19): RA-Net's inputs, ...
-FEEDBACKS = ("adg", "binary")  # ... its samples' labels ...
-ANGLES = ("channels", "turned")  # ... and its angle head; the first of each is FAGL as published
+# The config fields the harness sets itself from the protocol, with the option that sets them:
+# --set refuses them (a run's label names the net, profile and grasp space).
+PROTOCOL_FIELDS = {
+    "net": "--net",
+    "epsilon_decay": "--profile (its exploration schedule)",
+    "grasp_on_parts": "--explore",
+}
 # The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
 # paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
 # instead of spending half of it on random grasps (docs/design.md 7.6).
@@ -61,60 +68,98 @@ def check_net(net: str) -> None:
         raise FaglError(f"unknown --net '{net}': choose {' or '.join(NETS)}")
 
 
-def check_explore(explore: str, method: str | None = None) -> None:
+def check_explore(explore: str, spec: MethodSpec | None = None) -> None:
     if explore not in EXPLORE:
         raise FaglError(f"unknown --explore '{explore}': choose {' or '.join(EXPLORE)}")
-    if method is not None and explore != "parts" and not method_spec(method).explores:
-        raise FaglError(f"'{method}' samples its own training grasps (it does not explore); --explore does not apply")
+    if spec is not None and explore != "parts" and not spec.explores:
+        raise FaglError(
+            f"'{spec.name}' samples its own training grasps (it does not explore); --explore does not apply"
+        )
 
 
-def check_components(inputs: str, feedback: str, method: str | None = None, angles: str = ANGLES[0]) -> None:
-    chosen = (("inputs", inputs, INPUTS), ("feedback", feedback, FEEDBACKS), ("angles", angles, ANGLES))
-    for name, value, values in chosen:
-        if value not in values:
-            raise FaglError(f"unknown --{name} '{value}': choose {' or '.join(values)}")
-    published = (inputs, feedback, angles) == (INPUTS[0], FEEDBACKS[0], ANGLES[0])
-    if method is not None and not published and not method_spec(method).components:
-        raise FaglError(f"--inputs, --feedback and --angles switch FAGL's components; '{method}' has none")
+class MethodRun:
+    """What a training and an evaluation share: the method resolved once, when the config is
+    made (`method` a registered name or `module:attr`; `spec` the MethodSpec itself, which the
+    harness passes on so nothing below looks a name up again), and its config fields set away
+    from their defaults (`overrides`, canonical: see `knobs.resolve`)."""
 
+    method: str
+    net: str
+    profile: str
+    explore: str
+    overrides: knobs.Overrides
+    spec: MethodSpec | None
 
-def components_suffix(inputs: str, feedback: str, sep: str, angles: str = ANGLES[0]) -> str:
-    """'' for FAGL as published; else the switched components, as run ids and labels name them."""
-    pairs = ((inputs, INPUTS[0]), (feedback, FEEDBACKS[0]), (angles, ANGLES[0]))
-    return "".join(sep + value for value, default in pairs if value != default)
+    def __post_init__(self) -> None:
+        spec = self.spec if self.spec is not None else method_spec(self.method)
+        overrides = knobs.resolve(spec.name, spec.config_class, self.overrides, PROTOCOL_FIELDS)
+        object.__setattr__(self, "spec", spec)
+        object.__setattr__(self, "method", spec.name)
+        object.__setattr__(self, "overrides", overrides)
+
+    @property
+    def learned(self) -> bool:
+        return self.spec.learned
+
+    @cached_property
+    def method_config(self):
+        """The method's config instance: its net, the profile's exploration schedule, its grasp
+        space and the overrides (a learned method only)."""
+        spec = self.spec
+        return spec.make_config(self.net, EPSILON_DECAY.get(self.profile), self.explore, self.overrides)
+
+    @property
+    def delta(self) -> float:
+        """The scale of the destruction tolerance its samples were labelled under (1: none)."""
+        return float(self.method_config.delta) if self.spec.tolerance else 1.0
+
+    def suffix(self, sep: str) -> str:
+        """'' at every default; else the fields set, as run ids and labels name them."""
+        overrides = tuple((p, v) for p, v in self.overrides if not (self.spec.tolerance and p == "delta"))
+        return knobs.suffix(overrides, [name for name, _column in self.spec.tags], sep)
+
+    @property
+    def label(self) -> str:
+        """The method as it appears in tables: learned ones carry their net, profile, delta and
+        the fields set."""
+        if not self.learned:
+            return self.method
+        workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{self.suffix('-')}"
+
+    def identity(self) -> dict:
+        """The fields that make the run, as manifests and checkpoints store them (not the spec)."""
+        return {f: getattr(self, f) for f in self.__dataclass_fields__ if f != "spec"}
+
+    def check_method(self) -> None:
+        check_net(self.net)
+        check_explore(self.explore, self.spec if self.learned else None)
+        if self.learned:
+            self.method_config  # noqa: B018 - built once here, so a value its config refuses is refused now
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(MethodRun):
     method: str = "fagl"
     profile: str = "quick"
     stage: str | None = None  # train only this stage of the profile
     grasps: int | None = None  # override the stage budgets (with --stage: that stage's budget)
-    delta: float = 1.0
     net: str = "lite"
     seed: int = 0
     checkpoint_every: int = 50
     explore: str = "parts"
-    inputs: str = "rgbd"
-    feedback: str = "adg"
-    angles: str = "channels"
+    overrides: knobs.Overrides = ()  # the method's config fields set away from their defaults
+    spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def validate(self) -> None:
-        spec = method_spec(self.method)
-        if not spec.learned:
+        if not self.learned:
             raise FaglError(f"'{self.method}' does not learn; nothing to train")
         check_profile(self.profile)
         if self.stage is not None and self.stage not in STAGES:
             raise FaglError(f"unknown --stage '{self.stage}': choose {', '.join(STAGES)}")
         if self.grasps is not None and self.grasps <= 0:
             raise FaglError(f"--grasps must be a positive number, got {self.grasps}")
-        if not self.delta > 0:
-            raise FaglError(f"--delta must be a positive number, got {self.delta}")
-        if self.delta != 1.0 and not spec.tolerance:
-            raise FaglError(f"--delta scales a destruction tolerance; '{self.method}' has none")
-        check_net(self.net)
-        check_explore(self.explore, self.method)
-        check_components(self.inputs, self.feedback, self.method, self.angles)
+        self.check_method()
         if self.seed < 0:
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.checkpoint_every < 1:
@@ -137,16 +182,11 @@ class TrainConfig:
     def run_id(self) -> str:
         stage = f"_{self.stage}" if self.stage else ""
         grasps = f"_{self.grasps}" if self.grasps else ""
-        explore = f"__{self.explore}" if method_spec(self.method).explores else ""
+        explore = f"__{self.explore}" if self.spec.explores else ""
         budget = f"{self.profile}{stage}{grasps}"
-        parts = components_suffix(self.inputs, self.feedback, "__", self.angles)
-        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{parts}__seed{self.seed}"
+        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{self.suffix('__')}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):
-        """The method as this run trains it: its config for the net, delta and profile; its
+        """The method as this run trains it: its config for the net, profile and fields set; its
         networks on `device` (an execution setting, like the thread count: not part of the run)."""
-        spec = method_spec(self.method)
-        config = spec.make_config(
-            self.net, self.delta, EPSILON_DECAY[self.profile], self.explore, self.inputs, self.feedback, self.angles
-        )
-        return spec.make(self.seed, config, world, device)
+        return self.spec.make(self.seed, self.method_config, world, device)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -16,7 +16,6 @@ from fagl_bench.bench.store import ResultStore
 from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
-from fagl_bench.methods import method_spec
 from fagl_bench.metrics import aadg, gsr
 from fagl_bench.sim.objects import load_object_set
 
@@ -84,10 +83,12 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
                 f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "
                 "use --force to replace it, or another --results folder"
             )
-        wanted = json.loads(json.dumps(asdict(config)))
-        stored = {k: previous.get("config", {}).get(k) for k in wanted}
-        if stored != wanted:
-            changed = ", ".join(f"{k}={stored.get(k)!r}" for k in wanted if stored.get(k) != wanted[k])
+        wanted = json.loads(json.dumps(config.identity()))
+        # a field older manifests lack (`overrides`) was at its default: the run id,
+        # which is the same, names every field they set
+        stored = previous.get("config", {})
+        changed = ", ".join(f"{k}={stored[k]!r}" for k in wanted if k in stored and stored[k] != wanted[k])
+        if changed:
             raise FaglError(f"run {run_id} is stored with {changed}; use --force to replace it")
         if previous.get("complete"):
             return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
@@ -99,7 +100,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
 
         train_config = config.train_config()
         if not has_checkpoint(results, train_config):
-            collectors = 1 if ray_address else method_spec(config.method).training_workers(workers)
+            collectors = 1 if ray_address else config.spec.training_workers(workers)
             train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=wait, device=device)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config, device)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -32,7 +32,7 @@ from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
 from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
-from fagl_bench.methods import REGISTRY, method_spec
+from fagl_bench.methods import MethodSpec
 from fagl_bench.sim.scenes import SCENARIOS
 
 ABLATION_DELTAS = (0.5, 2.0)
@@ -79,10 +79,12 @@ def plan(
     ray_address: str | None = None,
     explore: str = "parts",
     ablations: bool = True,
+    sets: dict[str, str] | None = None,
 ) -> list[Job]:
-    """Every job of the study (of `methods` only, if given; without FAGL's ablations if
-    `ablations` is off), in the order they run; bad settings (and a results folder that is not
-    ours) are refused first."""
+    """Every job of the study (of `methods` only, if given: MethodSpecs resolved at the door,
+    plugins included; default every registered method; without FAGL's ablations if `ablations`
+    is off), in the order they run, with `sets` (config fields) applied to every learned method;
+    bad settings (and a results folder that is not ours) are refused first."""
     check_profile(profile)
     check_net(net)
     check_workers(workers)
@@ -92,36 +94,37 @@ def plan(
         connect_ray(ray_address)
     if seeds < 1 or attempts < 1:
         raise FaglError("--seeds and --attempts must be at least 1")
-    for name in methods or ():
-        method_spec(name)
     if results is not None:
         ResultStore.open(results)
+    if methods is None:
+        from fagl_bench.registry import methods as registered
+
+        methods = list(registered().values())
     jobs: list[Job] = []
     for seed in range(seeds):
-        for name, spec in REGISTRY.items():
-            if methods and name not in methods:
-                continue
+        for spec in methods:
             where = explore if spec.explores else "parts"
-            for variant in variants(name) if ablations else [{}]:
+            for variant in variants(spec) if ablations else [{}]:
+                options = dict(profile=profile, net=net, explore=where, spec=spec)
                 if spec.learned:
-                    config = TrainConfig(name, profile, net=net, seed=seed, explore=where, **variant)
-                    jobs.append(Job("train", config))
+                    options["overrides"] = {**(sets or {}), **variant}
+                    jobs.append(Job("train", TrainConfig(spec.name, seed=seed, **options)))
                 for objects in OBJECT_SETS if variant == {} else ("seen",):
                     for scenario in SCENARIOS:
-                        options = dict(profile=profile, net=net, explore=where, **variant)
-                        jobs.append(Job("evaluate", EvalConfig(name, scenario, objects, attempts, seed, **options)))
+                        config = EvalConfig(spec.name, scenario, objects, attempts, seed, **options)
+                        jobs.append(Job("evaluate", config))
     return jobs
 
 
-def variants(method: str) -> list[dict]:
+def variants(spec: MethodSpec) -> list[dict]:
     """The trainings of a method in the study: as published ({}), and for FAGL also Table III's
     tolerances, the grid of its components switched off and the turned-input control of its angle
     head (seen workpieces only)."""
-    if method != "fagl":
+    if spec.name != "fagl":
         return [{}]
-    from fagl_bench.bench.ablation import component_grid
+    from fagl_bench.bench import ablation
 
-    grid = component_grid(["inputs", "feedback"])[1:]  # the first is FAGL as published
+    grid = ablation.variants(ablation.component_grid(spec, ["inputs", "feedback"]))[1:]  # the first is FAGL's
     return [{}, *({"delta": d} for d in ABLATION_DELTAS), *grid, {"angles": "turned"}]
 
 
@@ -129,12 +132,7 @@ def by_label(jobs: list[Job]) -> dict[str, list[Job]]:
     """The jobs grouped by the table label of what they train or evaluate, in plan order."""
     groups: dict[str, list[Job]] = {}
     for job in jobs:
-        config = job.config
-        if job.kind == "train":
-            options = dict(profile=config.profile, net=config.net, delta=config.delta, explore=config.explore)
-            options.update(inputs=config.inputs, feedback=config.feedback, angles=config.angles)
-            config = EvalConfig(config.method, "single", **options)
-        groups.setdefault(config.label, []).append(job)
+        groups.setdefault(job.config.label, []).append(job)
     return groups
 
 
@@ -144,6 +142,16 @@ def job_done(job: Job, results: Path) -> bool:
     store = ResultStore.open(results)
     manifest = store.manifest(job.config.run_id)
     return bool(manifest and manifest.get("complete"))
+
+
+def unneeded(job: Job, jobs: list[Job], results: Path) -> bool:
+    """A training whose evaluations in `jobs` are all stored (its checkpoint need not be there:
+    rows carried from another machine, or kept when the checkpoints were not)."""
+    if job.kind != "train" or job_done(job, results):
+        return False
+    c = job.config
+    mine = [j for j in jobs if j.kind == "evaluate" and j.config.label == c.label and j.config.seed == c.seed]
+    return bool(mine) and all(job_done(j, results) for j in mine)
 
 
 def job_progress(job: Job, results: Path) -> float:
@@ -189,8 +197,7 @@ def run_study(
 
     def execute(job: Job) -> None:
         if job.kind == "train":
-            spec = method_spec(job.config.method)
-            train(job.config, results, workers=spec.training_workers(workers), device=device)
+            train(job.config, results, workers=job.config.spec.training_workers(workers), device=device)
         elif evaluate is not None:
             evaluate(job.config)
         else:
@@ -200,6 +207,7 @@ def run_study(
 
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()
+    jobs = [j for j in jobs if not unneeded(j, jobs, results)]
     trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results)]
     if trainings and (ray_address or (workers > 1 and len(trainings) > 1)):
         spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address)
@@ -217,11 +225,11 @@ def run_study(
     return time.perf_counter() - start
 
 
-def _train(config: dict, results: str, device: str = "cpu") -> None:
+def _train(config: TrainConfig, results: str, device: str = "cpu") -> None:
     import torch
 
     torch.set_num_threads(1)
-    train(TrainConfig(**config), Path(results), device=device)
+    train(config, Path(results), device=device)
 
 
 def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address) -> tuple[float, float]:
@@ -243,7 +251,7 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
     t0 = time.perf_counter()
     pool = TaskPool(workers, ray_address, num_gpus=1 if device == "cuda" else 0)
     try:
-        running = {pool.submit(_train, asdict(j.config), str(results), device): j for j in trainings}
+        running = {pool.submit(_train, j.config, str(results), device): j for j in trainings}
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
@@ -266,7 +274,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
     figures into results/studies/<profile>/."""
     from fagl_bench.bench import deg_check, figures, versus
-    from fagl_bench.bench.ablation import component_effects, effects_markdown, tolerance_effects
+    from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
     from fagl_bench.bench.paper import paper_cells
     from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
 
@@ -303,7 +311,9 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     (folder / "table_III.csv").write_text(to_csv(ablation))
     (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
     grid = summarize(components, "seen")
-    effects = component_effects(components[components["objects"] == "seen"])
+    template = EvalConfig("fagl", "single", profile=profile, net=net)
+    fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
+    effects = field_effects(components[components["objects"] == "seen"], template, fields)
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")

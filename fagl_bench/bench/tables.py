@@ -113,6 +113,8 @@ def paper_label(label: str) -> str | None:
     parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
     if {"rgb", "binary", "turned"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
         return None
+    if "set" in parts or any("=" in p for p in parts):  # config fields set with --set (docs/design.md 7.21)
+        return None
     tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]
     if tolerance and tolerance[0] != "d1":
         return None
@@ -121,7 +123,7 @@ def paper_label(label: str) -> str | None:
 
 def ablation_label(label: str) -> str:
     """The paper's Table III row of a FAGL label: 'fagl-lite-quick-d0.5' -> 'fagl-d0.5'."""
-    return f"fagl-d{label.rsplit('-d', 1)[1]}"
+    return f"{label.split('-')[0]}-d{label.rsplit('-d', 1)[1]}"
 
 
 def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label) -> str:

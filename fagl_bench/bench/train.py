@@ -12,9 +12,10 @@ without repeating or losing samples.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -22,6 +23,7 @@ import pandas as pd
 from fagl_bench import __version__
 from fagl_bench.bench.collect import Collectors
 from fagl_bench.bench.episode import PROTOCOL, Episode
+from fagl_bench.bench.evaluate import method_record
 from fagl_bench.bench.events import EventLog
 from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
 from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
@@ -29,7 +31,6 @@ from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
-from fagl_bench.methods import method_spec
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
@@ -75,7 +76,7 @@ def train(
     config.validate()
     check_workers(workers)
     device = resolve_device(device)
-    if workers > 1 and not method_spec(config.method).offline_data:
+    if workers > 1 and not config.spec.offline_data:
         raise FaglError(
             f"'{config.method}' learns from its own grasps, so no other worker can play its training "
             "scenes ahead of it; train it with --workers 1 (reproduce --workers N trains N at once)"
@@ -89,7 +90,7 @@ def train(
 def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers, device) -> TrainResult:
     latest, final, log_path = folder / "latest.pt", folder / "final.pt", folder / "log.parquet"
     remedy = f"delete {folder} to train this run again"
-    offline = method_spec(config.method).offline_data
+    offline = config.spec.offline_data
     start = time.perf_counter()
     if final.exists():  # already trained to this budget
         log = read_parquet(log_path, remedy) if log_path.exists() else pd.DataFrame()
@@ -248,11 +249,12 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
     import torch
 
     meta = {
-        "train_config": asdict(config),
+        "train_config": config.identity(),
+        "method": method_record(config),
         **position,
         "budget": config.budget,
         "threads": torch.get_num_threads(),
-        "device": method.device,
+        "device": getattr(method, "device", "cpu"),
         "version": __version__,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -268,11 +270,12 @@ def _check_meta(meta: dict, config: TrainConfig) -> None:
             f"the checkpoint of {config.run_id} was written by fagl-bench {meta.get('version', 'before 0.3.0')} "
             f"(this is {__version__}); delete checkpoints/{config.run_id} in the results folder to train it again"
         )
-    stored = meta.get("train_config", {})
-    for key in ("method", "profile", "delta", "net", "seed", "stage", "grasps"):
-        if stored.get(key) != getattr(config, key):
+    stored = json.loads(json.dumps(meta.get("train_config", {}), default=str))  # tuples as lists, like wanted
+    wanted = json.loads(json.dumps(config.identity()))
+    for key in ("method", "profile", "net", "seed", "stage", "grasps", "overrides"):
+        if key in stored and stored[key] != wanted[key]:  # older checkpoints hold no overrides
             raise FaglError(
-                f"the checkpoint in results was trained with {key}={stored.get(key)!r}, not {getattr(config, key)!r}"
+                f"the checkpoint in results was trained with {key}={stored[key]!r}, not {wanted[key]!r}"
             )
 
 

@@ -1,0 +1,173 @@
+"""The methods by name: the built-ins, other packages' plugins, and `module:attr` (docs/design.md 7.21).
+
+A package adds a method without touching this one in either of two ways, as Gymnasium and the
+Python packaging guide's plugin pattern do:
+
+- an entry point in the group `fagl_bench.methods` naming a `MethodSpec` (in its pyproject.toml:
+  `[project.entry-points."fagl_bench.methods"] mine = "mypkg.method:SPEC"`), read once, when the
+  registry is first used; `fagl-bench methods` lists it with the distribution it comes from;
+- `--method mypkg.method:SPEC`, which imports the module and registers the spec it names.
+
+A plugin that fails to import is one warning naming it, and the built-ins still work; a plugin
+whose name is a built-in's is refused.
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from dataclasses import replace
+
+from fagl_bench.errors import FaglError, PluginWarning
+from fagl_bench.methods import Method, MethodContext, MethodSpec
+
+ENTRY_POINTS = "fagl_bench.methods"
+REGISTRY: dict[str, MethodSpec] = {}
+BUILT_IN: set[str] = set()
+_plugins_read = False
+
+
+def register(spec: MethodSpec) -> MethodSpec:
+    """Add a method to the registry."""
+    if spec.name in REGISTRY:
+        raise ValueError(f"a method named '{spec.name}' is already registered")
+    REGISTRY[spec.name] = spec
+    return spec
+
+
+def _built_in(spec: MethodSpec) -> None:
+    BUILT_IN.add(register(spec).name)
+
+
+_built_in(MethodSpec(
+    "random", "baselines.references:RandomMethod",
+    "uniform over object pixels and the 18 angles (the floor)", "depth", "none",
+))
+_built_in(MethodSpec(
+    "fagl", "fagl_bench.fagl:FaglMethod",
+    "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
+    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True,
+    tags=(("inputs", "inputs"), ("feedback", "feedback_kind"), ("angles", "angles")),
+))
+_built_in(MethodSpec(
+    "vgl", "baselines.vgl:VglMethod",
+    "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD", "RGB-D", "binary (success)",
+    config="baselines.vgl:VglConfig", explores=True,
+))
+_built_in(MethodSpec(
+    "ain", "baselines.ain:AinMethod",
+    "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels", "RGB",
+    "binary, corrective relabelling",
+    config="baselines.ain:AinConfig", explores=True,
+))
+_built_in(MethodSpec(
+    "aspn", "baselines.aspn:AspnMethod",
+    "ASPN-style: one pass from RGB to an affordance over (position, angle)", "RGB", "binary (success)",
+    config="baselines.aspn:AspnConfig", explores=True,
+))
+_built_in(MethodSpec(
+    "fcgqcnn", "baselines.fcgqcnn:FcGqcnnMethod",
+    "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4", "depth",
+    "analytic antipodal labels",
+    config="baselines.fcgqcnn:FcGqcnnConfig", offline_data=True,
+))
+_built_in(MethodSpec(
+    "oracle", "baselines.references:OracleMethod",
+    "analytic antipodal choice on the true geometry (the ceiling)", "simulator state", "none",
+    privileged=True,
+))
+
+
+def methods() -> dict[str, MethodSpec]:
+    """Every registered method by name, the plugins read."""
+    _read_plugins()
+    return REGISTRY
+
+
+def method_spec(name: str) -> MethodSpec:
+    """The method a name means: a registered name, or `module:attr` naming a MethodSpec."""
+    if ":" in name:
+        return _from_target(name)
+    registry = methods()
+    if name not in registry:
+        raise FaglError(f"unknown method '{name}': choose one of {', '.join(registry)}, or give module:attr")
+    return registry[name]
+
+
+def make_method(name: str, context: MethodContext, config: object | None = None) -> Method:
+    """Build a method by name; only a privileged method keeps the world in its context."""
+    return method_spec(name).build(context, config)
+
+
+def read_plugins_again() -> None:
+    """Forget the plugins read so far and read the entry points afresh (tests)."""
+    global _plugins_read
+    for name in [n for n in REGISTRY if n not in BUILT_IN]:
+        del REGISTRY[name]
+    _plugins_read = False
+    _read_plugins()
+
+
+def _read_plugins() -> None:
+    global _plugins_read
+    if _plugins_read:
+        return
+    _plugins_read = True
+    from importlib.metadata import entry_points
+
+    for point in entry_points(group=ENTRY_POINTS):
+        origin = point.dist.name if point.dist is not None else point.value
+        what = f"method plugin '{point.name}' ({point.value}, from {origin})"
+        try:
+            spec = point.load()
+        except Exception as exc:  # noqa: BLE001 - any failure of someone else's import is theirs
+            warnings.warn(f"{what} failed to import: {type(exc).__name__}: {exc}", PluginWarning, stacklevel=2)
+            continue
+        problem = _refusal(spec, point.value)
+        if problem is None and spec.name in REGISTRY:
+            problem = f"its name '{spec.name}' is already registered"
+        if problem is not None:
+            warnings.warn(f"{what} is refused: {problem}", PluginWarning, stacklevel=2)
+            continue
+        register(replace(spec, origin=origin))
+
+
+def _from_target(target: str) -> MethodSpec:
+    module, _, attr = target.partition(":")
+    try:
+        spec = getattr(importlib.import_module(module), attr)
+    except ModuleNotFoundError as exc:
+        hint = "install its package, or put it on PYTHONPATH"
+        raise FaglError(f"--method {target}: no module '{exc.name}' ({hint})") from None
+    except AttributeError:
+        raise FaglError(f"--method {target}: module '{module}' has no '{attr}'") from None
+    except Exception as exc:  # noqa: BLE001
+        raise FaglError(f"--method {target}: importing '{module}' failed: {type(exc).__name__}: {exc}") from None
+    problem = _refusal(spec, target)
+    if problem is not None:
+        raise FaglError(f"--method {target}: {problem}")
+    known = methods().get(spec.name)
+    if known is not None and known.target != spec.target:
+        raise FaglError(f"--method {target}: its name '{spec.name}' is already registered ({known.origin})")
+    if known is None:
+        register(replace(spec, origin=target))
+    return REGISTRY[spec.name]
+
+
+def _refusal(spec, where: str) -> str | None:
+    """Why a plugin's object cannot be registered, or None."""
+    if not isinstance(spec, MethodSpec):
+        return f"{where} is a {type(spec).__name__}, not a fagl_bench.methods.MethodSpec"
+    if spec.name in BUILT_IN:
+        return f"its name '{spec.name}' is a built-in method's"
+    if not spec.name or not all(c.isalnum() or c in "-_" for c in spec.name):
+        return f"its name '{spec.name}' is not letters, digits, '-' and '_'"
+    return None
+
+
+def resolve_methods(names: list[str]) -> list[MethodSpec]:
+    """The methods these names mean, in registration order (built-ins first); none: all of them."""
+    order = list(methods())
+    specs = {spec.name: spec for spec in (method_spec(name) for name in names)}
+    chosen = specs.values() if names else methods().values()
+    return sorted(chosen, key=lambda spec: order.index(spec.name))
