@@ -87,13 +87,14 @@ def methods(
     """List the registered methods (plugins included, with the distribution each comes from): what
     they see and what their samples are labelled with."""
     from fagl_bench import registry
-    from fagl_bench.bench.profiles import PROTOCOL_FIELDS
-    from fagl_bench.render import config_table, methods_table
+    from fagl_bench.bench.profiles import protocol_fields
+    from fagl_bench.render import config_table, methods_table, wide
 
     if config is None:
-        console.print(methods_table(registry.methods().values()))
+        wide(160).print(methods_table(registry.methods().values()))
     else:
-        console.print(config_table(registry.method_spec(config), PROTOCOL_FIELDS))
+        spec = registry.method_spec(config)
+        wide(120).print(config_table(spec, protocol_fields(spec)))
 
 
 @command

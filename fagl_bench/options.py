@@ -86,7 +86,7 @@ DeltasOption = Annotated[
     list[str], typer.Option(help="Scale of C during training; repeat for several (the paper: 0.5, 2).")
 ]
 MethodsOption = Annotated[
-    list[str], typer.Option(help="Only these methods (repeat; names or module:attr; default: all registered).")
+    list[str], typer.Option(help="Only these methods (repeat; names or module:attr; default: the built-in ones).")
 ]
 AttemptsOption = Annotated[int, typer.Option(help="Attempts M per cell.")]
 ScenarioOption = Annotated[str, typer.Option(help="single, scattered or cluttered.")]

@@ -99,12 +99,17 @@ def make_method(name: str, context: MethodContext, config: object | None = None)
     return method_spec(name).build(context, config)
 
 
-def read_plugins_again() -> None:
-    """Forget the plugins read so far and read the entry points afresh (tests)."""
+def forget_plugins() -> None:
+    """Forget every method but the built-ins; the entry points are read again when next used (tests)."""
     global _plugins_read
     for name in [n for n in REGISTRY if n not in BUILT_IN]:
         del REGISTRY[name]
     _plugins_read = False
+
+
+def read_plugins_again() -> None:
+    """Forget the plugins read so far and read the entry points afresh (tests)."""
+    forget_plugins()
     _read_plugins()
 
 
@@ -166,8 +171,9 @@ def _refusal(spec, where: str) -> str | None:
 
 
 def resolve_methods(names: list[str]) -> list[MethodSpec]:
-    """The methods these names mean, in registration order (built-ins first); none: all of them."""
+    """The methods these names mean, in registration order (built-ins first); none: the built-ins
+    (the paper's study does not change with the plugins installed)."""
     order = list(methods())
     specs = {spec.name: spec for spec in (method_spec(name) for name in names)}
-    chosen = specs.values() if names else methods().values()
+    chosen = specs.values() if names else [spec for spec in methods().values() if spec.name in BUILT_IN]
     return sorted(chosen, key=lambda spec: order.index(spec.name))

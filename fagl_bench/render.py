@@ -144,6 +144,7 @@ def print_versus(table, fmt: str) -> None:
 EFFECT_TITLES = {
     "component": "FAGL minus FAGL without the component",
     "delta": "FAGL trained under C x delta minus under C",
+    "field": "the grid's baseline minus the variant with one field changed",
 }
 
 
@@ -151,7 +152,7 @@ def print_effects(effects) -> None:
     """Differences between FAGL variants (`ablation.effects`): what a component or a tolerance does."""
     from fagl_bench.bench.versus import format_difference
 
-    what = effects.columns[0]  # "component" or "delta"
+    what = effects.columns[0]  # "component", "delta" or "field"
     out = Table(title=f"{EFFECT_TITLES[what]}: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
     for column in (what, "scenario", "seeds", "GSR", "AADG", "AADG|g=1"):
         out.add_column(column, no_wrap=True)

@@ -141,7 +141,7 @@ def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_cha
     old = _fagl_rows(1.0, [9, 8, 9])  # no `angles` column: written before the control existed
     turned = _fagl_rows(1.0, [3, 2, 3]).assign(angles="turned", label="fagl-lite-quick-d1-turned")
     rows = pd.concat([old, turned], ignore_index=True)
-    table = field_effects(rows, EvalConfig("fagl", "single"), grid).set_index("component")
+    table = field_effects(rows, EvalConfig("fagl", "single"), grid, "component").set_index("component")
     assert table.loc["angles: channels - turned", "GSR"] == pytest.approx(26 / 30 - 8 / 30)
     assert table.loc["angles: channels - turned", "GSR verdict"] == "better"
     assert "inputs: rgbd - rgb" not in table.index  # no rgb rows: nothing to compare

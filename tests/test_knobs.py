@@ -84,6 +84,10 @@ def test_the_fields_the_harness_sets_are_refused_with_the_option_that_sets_them(
     for path, option in PROTOCOL_FIELDS.items():
         with pytest.raises(FaglError, match=f"'{path}' is set by {option.split(' ')[0]}"):
             TrainConfig("vgl", overrides={path: "1"})
+    # FC-GQ-CNN does not explore on the profile's schedule: its epsilon_decay is its own
+    assert TrainConfig("fcgqcnn", overrides={"epsilon_decay": "0.99"}).method_config.epsilon_decay == 0.99
+    with pytest.raises(FaglError, match="'net' is set by --net"):
+        TrainConfig("fcgqcnn", overrides={"net": "paper"})
     with pytest.raises(FaglError, match="'oracle' does not learn"):
         EvalConfig("oracle", "single", overrides={"lr": "1"})
 
@@ -156,3 +160,4 @@ def test_a_two_by_two_grid_on_a_non_fagl_method(registered, tmp_path):  # noqa: 
         f"{prefix}step=0.75__seed0",
     ]
     assert "step: 0.25 - 0.75" in result.output and "epsilon_min: 0.1 - 0.3" in result.output
+    assert "baseline minus the variant with one field changed" in result.output

@@ -194,7 +194,7 @@ def test_fcgqcnn_learns_from_labelled_candidates_only():
 
 
 def test_methods_are_all_registered_with_inputs_and_feedback():
-    assert list(REGISTRY) == ["random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"]
+    assert list(REGISTRY)[:7] == ["random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"]  # then any plugins
     assert REGISTRY["vgl"].inputs == "RGB-D" and REGISTRY["ain"].inputs == "RGB"
     assert REGISTRY["fcgqcnn"].inputs == "depth" and "analytic" in REGISTRY["fcgqcnn"].feedback
     with pytest.raises(FaglError, match="'vgl' has no field 'delta'"):

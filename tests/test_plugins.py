@@ -88,9 +88,12 @@ def test_entry_point_plugins_are_registered_with_their_distribution_and_failures
     clash = next(m for m in plugins if "'clash'" in m)
     assert "refused" in clash and "'oracle' is a built-in" in clash
     assert registry.method_spec("oracle").target == "baselines.references:OracleMethod"  # the built-in stays
+    registry.forget_plugins()  # as a fresh process: the command line reads them itself
     listed = CliRunner().invoke(app, ["methods"], env={"COLUMNS": "200"})
     assert listed.exit_code == 0 and "lowest" in listed.output and "lowpkg" in listed.output
     assert "fagl" in listed.output  # the built-ins still work
+    warned = [line for line in listed.output.splitlines() if line.startswith("warning:")]
+    assert len(warned) == 2 and "'broken'" in warned[0] + warned[1] and "'clash'" in warned[0] + warned[1]
 
 
 def test_a_plugin_from_an_entry_point_runs_tables_and_compares(plugins, tmp_path):
@@ -119,6 +122,12 @@ def test_a_method_named_module_attr_is_registered_under_its_own_name_and_run(tmp
         assert registry.method_spec("highest").origin == "tests.test_plugins:HIGHEST"
         table = CliRunner().invoke(app, ["table", "--results", str(results), "--format", "csv"])
         assert "highest,single" in table.output
+        listed = CliRunner().invoke(app, ["methods"], env={"COLUMNS": "200"})
+        assert "highest" in listed.output and "tests.test_plugins:HIGHEST" in listed.output
+        run = ["run", "--method", "random", "--scenario", "single", "--attempts", "3", "--results", str(results)]
+        assert CliRunner().invoke(app, run).exit_code == 0
+        versus = CliRunner().invoke(app, ["table", "--results", str(results), "--versus", "highest", "--format", "csv"])
+        assert versus.exit_code == 0 and "highest,random,single" in versus.output
     finally:
         registry.REGISTRY.pop("highest", None)
 

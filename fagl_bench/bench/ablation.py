@@ -126,7 +126,9 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "co
     return pd.DataFrame(out)
 
 
-def field_effects(rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list]) -> pd.DataFrame:
+def field_effects(
+    rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list], what: str = "field"
+) -> pd.DataFrame:
     """What each field of the grid carries: the baseline (every field at its first value) minus
     the variant with that one field at each other value, per scenario and metric, from the rows
     of the template's method (selected by the labels of the two variants)."""
@@ -143,7 +145,7 @@ def field_effects(rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list
         for name, values in grid.items()
         for value in values[1:]
     ]
-    return effects(pairs)
+    return effects(pairs, what)
 
 
 def tolerance_effects(rows: pd.DataFrame) -> pd.DataFrame:
@@ -174,16 +176,18 @@ def effects_markdown(table: pd.DataFrame, what: str = "component") -> str:
 def grid_rows(results: Path, configs: list[EvalConfig]) -> pd.DataFrame:
     """The stored rows of exactly these evaluations."""
     rows = stored_rows(results)
-    return rows[rows["label"].isin({c.label for c in configs}) & rows["seed"].isin({c.seed for c in configs})]
+    return rows[rows["run_id"].isin({c.run_id for c in configs})]
 
 
 def stored_effects(results: Path, configs: list[EvalConfig], grid: dict[str, list]) -> pd.DataFrame:
     """What `ablate` compares among these stored evaluations: each tolerance (a grid over delta
     alone, Table III's differences), or each field of the grid."""
     rows = grid_rows(results, configs)
-    if list(grid) == ["delta"] and configs[0].spec.tolerance:
+    spec = configs[0].spec
+    if list(grid) == ["delta"] and spec.tolerance:
         return tolerance_effects(rows)
-    return field_effects(rows, configs[0], grid)
+    components = set(grid) <= {name for name, _column in spec.tags}
+    return field_effects(rows, configs[0], grid, "component" if components else "field")
 
 
 def run(configs: list[EvalConfig], results: Path, evaluate) -> SummaryTable:

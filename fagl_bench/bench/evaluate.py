@@ -55,7 +55,7 @@ class EvalConfig(MethodRun):
     overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
-    def validate(self) -> None:
+    def check(self) -> None:
         load_scenario(self.scenario)
         if self.attempts <= 0:
             raise FaglError(f"--attempts must be a positive number, got {self.attempts}")

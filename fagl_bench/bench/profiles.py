@@ -41,7 +41,8 @@ STAGES = ("blocks", "seen")
 # or anywhere in the workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
 # The config fields the harness sets itself from the protocol, with the option that sets them:
-# --set refuses them (a run's label names the net, profile and grasp space).
+# --set refuses them (a run's label names the net, profile and grasp space). The last two only for
+# a method that explores (MethodSpec.explores): the others keep their own.
 PROTOCOL_FIELDS = {
     "net": "--net",
     "epsilon_decay": "--profile (its exploration schedule)",
@@ -77,6 +78,11 @@ def check_explore(explore: str, spec: MethodSpec | None = None) -> None:
         )
 
 
+def protocol_fields(spec: MethodSpec) -> dict[str, str]:
+    """The fields of this method's config the harness sets, with the option that sets each."""
+    return {k: v for k, v in PROTOCOL_FIELDS.items() if k == "net" or spec.explores}
+
+
 class MethodRun:
     """What a training and an evaluation share: the method resolved once, when the config is
     made (`method` a registered name or `module:attr`; `spec` the MethodSpec itself, which the
@@ -92,7 +98,7 @@ class MethodRun:
 
     def __post_init__(self) -> None:
         spec = self.spec if self.spec is not None else method_spec(self.method)
-        overrides = knobs.resolve(spec.name, spec.config_class, self.overrides, PROTOCOL_FIELDS)
+        overrides = knobs.resolve(spec.name, spec.config_class, self.overrides, protocol_fields(spec))
         object.__setattr__(self, "spec", spec)
         object.__setattr__(self, "method", spec.name)
         object.__setattr__(self, "overrides", overrides)
@@ -127,6 +133,16 @@ class MethodRun:
         workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
         return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{self.suffix('-')}"
 
+    def validate(self) -> None:
+        """Refuse bad settings (a FaglError naming the option); a config is immutable, so it is
+        checked once, at the door, and the floors below that validate it again pay nothing."""
+        if not self.__dict__.get("_valid"):
+            self.check()
+            self.__dict__["_valid"] = True
+
+    def check(self) -> None:
+        raise NotImplementedError
+
     def identity(self) -> dict:
         """The fields that make the run, as manifests and checkpoints store them (not the spec)."""
         return {f: getattr(self, f) for f in self.__dataclass_fields__ if f != "spec"}
@@ -151,7 +167,7 @@ class TrainConfig(MethodRun):
     overrides: knobs.Overrides = ()  # the method's config fields set away from their defaults
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
-    def validate(self) -> None:
+    def check(self) -> None:
         if not self.learned:
             raise FaglError(f"'{self.method}' does not learn; nothing to train")
         check_profile(self.profile)

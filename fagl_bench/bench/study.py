@@ -82,7 +82,7 @@ def plan(
     sets: dict[str, str] | None = None,
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given: MethodSpecs resolved at the door,
-    plugins included; default every registered method; without FAGL's ablations if `ablations`
+    plugins included; default the built-in ones; without FAGL's ablations if `ablations`
     is off), in the order they run, with `sets` (config fields) applied to every learned method;
     bad settings (and a results folder that is not ours) are refused first."""
     check_profile(profile)
@@ -97,9 +97,9 @@ def plan(
     if results is not None:
         ResultStore.open(results)
     if methods is None:
-        from fagl_bench.registry import methods as registered
+        from fagl_bench.registry import resolve_methods
 
-        methods = list(registered().values())
+        methods = resolve_methods([])
     jobs: list[Job] = []
     for seed in range(seeds):
         for spec in methods:
@@ -313,7 +313,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     grid = summarize(components, "seen")
     template = EvalConfig("fagl", "single", profile=profile, net=net)
     fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
-    effects = field_effects(components[components["objects"] == "seen"], template, fields)
+    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
