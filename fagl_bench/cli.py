@@ -228,7 +228,7 @@ def ablate(
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
     summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
-    tolerance = list(fields) == ["delta"]
+    tolerance = list(fields) == ["delta"] and template.spec.tolerance
     reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == "fagl" else None
     title = "Table III" if tolerance else f"{template.method}: " + ", ".join(fields)
     summary_table(summary, title, reference, ablation_label if tolerance else str)
@@ -269,7 +269,8 @@ def reproduce(
 
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
     wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
-    print_study(wall, study.write_outputs(results, profile, net, seeds))
+    labels = {job.config.label for job in jobs}
+    print_study(wall, study.write_outputs(results, profile, net, seeds, explore, fields, labels))
 
 
 @command

@@ -25,7 +25,8 @@ from fagl_bench.learning.dqn_agent import DqnAgent, DqnAgentConfig
 from fagl_bench.learning.ranet import NETS, RANet, to_tensors
 from fagl_bench.learning.turned import turned_sample, turned_values
 from fagl_bench.methods import N_ANGLES, MethodContext
-from fagl_bench.quality import FeedbackConfig
+from fagl_bench.norms import DEG_NORMS
+from fagl_bench.quality import ADG_STEPS, FeedbackConfig
 from fagl_bench.types import Attempt, Observation
 
 # FAGL's components (docs/design.md 7.19), as published first: RA-Net sees RGB-D, or RGB alone; its
@@ -35,6 +36,8 @@ Inputs = Literal["rgbd", "rgb"]
 Feedback = Literal["adg", "binary"]
 Angles = Literal["channels", "turned"]
 INPUTS, FEEDBACKS, ANGLES = get_args(Inputs), get_args(Feedback), get_args(Angles)
+AdgSteps = Literal[ADG_STEPS]  # Eq. 8 as printed ("equation"), or Fig. S1's staircase ("figure")
+DegNorm = Literal[DEG_NORMS]
 
 
 @dataclass(frozen=True)
@@ -43,8 +46,8 @@ class FaglConfig(DqnAgentConfig):
     feedback: Feedback = "adg"
     angles: Angles = "channels"
     delta: float = 1.0  # scale of the destruction tolerance C during training (Section V-E)
-    adg_steps: str = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
-    deg_norm: str = FeedbackConfig.deg_norm
+    adg_steps: AdgSteps = FeedbackConfig.steps  # Eq. 8 as printed ("equation"), or "figure" (Fig. S1's staircase)
+    deg_norm: DegNorm = FeedbackConfig.deg_norm
     r: float = FeedbackConfig.r
     e: float = FeedbackConfig.e
 

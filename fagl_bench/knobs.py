@@ -171,7 +171,9 @@ def check(value, tp, path: str = "value"):
         if not isinstance(value, (tuple, list)):
             raise _bad(path, value, type_name(tp))
         return tuple(check(v, element, path) for v in value)
-    if tp is float and isinstance(value, int) and not isinstance(value, bool):
+    if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise _bad(path, value, "finite float")
         return float(value)
     if isinstance(tp, type) and isinstance(value, tp) and not (tp is int and isinstance(value, bool)):
         return value
@@ -197,7 +199,7 @@ def suffix(overrides: Overrides, tags: Iterable[str], sep: str) -> str:
     if not rest:
         return named
     if len(text) > MAX_READABLE or not all(ID_SAFE.match(format_value(v)) for p, v in overrides if p not in tags):
-        digest = hashlib.sha1(text.encode()).hexdigest()[:8]
+        digest = hashlib.sha1(repr([(p, v) for p, v in overrides if p not in tags]).encode()).hexdigest()[:8]
         text = "set-" + digest
     return named + sep + text
 
@@ -205,8 +207,8 @@ def suffix(overrides: Overrides, tags: Iterable[str], sep: str) -> str:
 def format_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, float):
-        return f"{value:g}"
+    if isinstance(value, float):  # short where that is exact, every digit where it is not
+        return f"{value:g}" if float(f"{value:g}") == value else repr(value)
     if isinstance(value, tuple):
         return ",".join(format_value(v) for v in value)
     return str(value)

@@ -201,5 +201,11 @@ class MethodSpec:
 
 
 def _load(target: str):
-    module, attr = target.split(":")
-    return getattr(importlib.import_module(module), attr)
+    """The object a 'module:attr' string names; a string that names none is one FaglError."""
+    module, sep, attr = target.partition(":")
+    if not sep or not module or not attr or ":" in attr:
+        raise FaglError(f"'{target}' is not of the form module:attr")
+    try:
+        return getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise FaglError(f"'{target}' cannot be loaded: {type(exc).__name__}: {exc}") from None

@@ -15,6 +15,7 @@ whose name is a built-in's is refused.
 from __future__ import annotations
 
 import importlib
+import re
 import warnings
 from dataclasses import replace
 
@@ -22,6 +23,8 @@ from fagl_bench.errors import FaglError, PluginWarning
 from fagl_bench.methods import Method, MethodContext, MethodSpec
 
 ENTRY_POINTS = "fagl_bench.methods"
+NAME = re.compile(r"[A-Za-z0-9]+(_[A-Za-z0-9]+)*")
+TARGET = re.compile(r"[\w.]+:\w+")
 REGISTRY: dict[str, MethodSpec] = {}
 BUILT_IN: set[str] = set()
 _plugins_read = False
@@ -165,15 +168,18 @@ def _refusal(spec, where: str) -> str | None:
         return f"{where} is a {type(spec).__name__}, not a fagl_bench.methods.MethodSpec"
     if spec.name in BUILT_IN:
         return f"its name '{spec.name}' is a built-in method's"
-    if not spec.name or not all(c.isalnum() or c in "-_" for c in spec.name):
-        return f"its name '{spec.name}' is not letters, digits, '-' and '_'"
+    if not NAME.fullmatch(spec.name):  # labels and run ids join their parts with '-' and '__'
+        return f"its name '{spec.name}' is not ASCII letters, digits and single '_'"
+    for what, target in (("target", spec.target), ("config", spec.config)):
+        if target is not None and not TARGET.fullmatch(target):
+            return f"its {what} '{target}' is not of the form module:attr"
     return None
 
 
 def resolve_methods(names: list[str]) -> list[MethodSpec]:
     """The methods these names mean, in registration order (built-ins first); none: the built-ins
     (the paper's study does not change with the plugins installed)."""
+    specs = {spec.name: spec for spec in (method_spec(name) for name in names)}  # module:attr registers here
     order = list(methods())
-    specs = {spec.name: spec for spec in (method_spec(name) for name in names)}
     chosen = specs.values() if names else [spec for spec in methods().values() if spec.name in BUILT_IN]
     return sorted(chosen, key=lambda spec: order.index(spec.name))

@@ -161,3 +161,33 @@ def test_a_two_by_two_grid_on_a_non_fagl_method(registered, tmp_path):  # noqa: 
     ]
     assert "step: 0.25 - 0.75" in result.output and "epsilon_min: 0.1 - 0.3" in result.output
     assert "baseline minus the variant with one field changed" in result.output
+
+
+@pytest.mark.parametrize(
+    "switched", [{}, {"delta": 0.5}, {"inputs": "rgb"}, {"feedback": "binary", "inputs": "rgb"}, {"angles": "turned"}]
+)
+def test_fagls_variants_get_the_config_they_were_built_with_before_fields(switched):
+    from fagl_bench.fagl import FaglConfig
+
+    as_before = FaglConfig(net="lite", epsilon_decay=0.997, grasp_on_parts=True, **switched)  # 0.5.0's make_config
+    assert TrainConfig("fagl", "quick", overrides=switched).method_config == as_before
+
+
+def test_fagls_named_choices_and_counts_are_checked_at_the_door():
+    for given, message in (
+        ({"dqn.loss": "huber"}, "dqn.loss=huber: expected mse|bce"),
+        ({"adg_steps": "stairs"}, "adg_steps=stairs: expected equation|figure"),
+        ({"deg_norm": "area"}, "deg_norm=area: expected union|hw|local|union-tol|hw-tol|local-tol"),
+        ({"dqn.tau": "0"}, "dqn.tau must be at least 1, got 0"),
+    ):
+        with pytest.raises(FaglError, match=message.replace("|", r"\|")):
+            TrainConfig("fagl", overrides=given).validate()
+    with pytest.raises(FaglError, match="finite float"):
+        TrainConfig("fagl", overrides={"delta": float("inf")})
+
+
+def test_floats_that_g_would_round_keep_every_digit_in_the_run_id():
+    a = TrainConfig("vgl", overrides={"lr": 0.00031234567}).run_id
+    b = TrainConfig("vgl", overrides={"lr": 0.00031234568}).run_id
+    assert a != b and "lr=0.00031234567__" in a
+    assert "lr=0.0003__" in TrainConfig("vgl", overrides={"lr": 3e-4}).run_id

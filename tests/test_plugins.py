@@ -154,3 +154,20 @@ def test_a_module_attr_with_a_built_in_name_is_refused(tmp_path, monkeypatch):
     result = CliRunner().invoke(app, ["run", "--method", "tests.test_plugins:FAKE", "--results", str(tmp_path)])
     assert_one_line_error(result, "its name 'fagl' is a built-in method's")
     assert registry.method_spec("fagl").target == "fagl_bench.fagl:FaglMethod"
+
+
+def test_a_study_takes_a_module_attr_method_first_time(tmp_path):
+    try:
+        specs = registry.resolve_methods(["vgl", "tests.test_plugins:HIGHEST"])
+        assert [s.name for s in specs] == ["vgl", "highest"]
+    finally:
+        registry.REGISTRY.pop("highest", None)
+    assert [s.name for s in registry.resolve_methods([])] == [
+        "random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"
+    ]  # the study's default: the built-ins, whatever plugins are installed
+
+
+def test_a_spec_whose_target_is_not_module_attr_is_refused():
+    bad = MethodSpec("bad_target", "tests.test_plugins.Highest", "x", "depth", "none")
+    assert "not of the form module:attr" in registry._refusal(bad, "here")
+    assert "not ASCII letters" in registry._refusal(MethodSpec("my-method", "a:B", "x", "d", "n"), "here")

@@ -141,3 +141,11 @@ def test_component_rows_are_no_peer_and_other_normalizations_never_pool():
     cells = summarize(frame).cells
     assert cells[("random", "single")]["GSR"] == pytest.approx(31 / 90)
     assert cells[("random (union)", "single")]["GSR"] == 1.0
+
+
+def test_the_table_iii_key_of_a_label_keeps_what_follows_the_tolerance():
+    from fagl_bench.bench.tables import ablation_label
+
+    assert ablation_label("fagl-lite-quick-d0.5") == "fagl-d0.5"
+    assert ablation_label("fagl-lite-quick-d2-workspace") == "fagl-d2-workspace"
+    assert ablation_label("fagl-lite-quick-d1-dqn.lr=0.0003") == "fagl-d1-dqn.lr=0.0003"  # not at 'dqn'

@@ -97,7 +97,8 @@ class MethodRun:
     spec: MethodSpec | None
 
     def __post_init__(self) -> None:
-        spec = self.spec if self.spec is not None else method_spec(self.method)
+        given = self.spec
+        spec = given if given is not None and self.method in (given.name, given.origin) else method_spec(self.method)
         overrides = knobs.resolve(spec.name, spec.config_class, self.overrides, protocol_fields(spec))
         object.__setattr__(self, "spec", spec)
         object.__setattr__(self, "method", spec.name)

@@ -270,9 +270,13 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
     return time.perf_counter() - t0, estimated
 
 
-def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
+def write_outputs(
+    results: Path, profile: str, net: str, seeds: int, explore: str = "parts", sets: dict | None = None,
+    labels: set[str] | None = None,
+) -> Path:  # fmt: skip
     """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
-    figures into results/studies/<profile>/."""
+    figures into results/studies/<profile>/, from the rows of the study's `labels` (default: every
+    stored row of the profile and net); FAGL is the one trained with `explore` and `sets`."""
     from fagl_bench.bench import deg_check, figures, versus
     from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
     from fagl_bench.bench.paper import paper_cells
@@ -286,6 +290,12 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         & ((rows["profile"] == profile) | (rows["profile"] == ""))
         & (rows["net"].isin([net, ""]))
     ]
+    if labels is not None:
+        rows = rows[rows["label"].isin(labels)]
+    try:  # FAGL as this study trains it (a study without FAGL may set fields FAGL lacks)
+        template = EvalConfig("fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {})
+    except FaglError:
+        template = EvalConfig("fagl", "single", profile=profile, net=net)
     components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
@@ -297,7 +307,7 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
         figures.metric_bars(table, folder / f"metrics_{objects}.png")
         written[objects] = table
         if (base[base["objects"] == objects]["method"] == "fagl").any():
-            comparison = versus.compare(base, "fagl", objects)
+            comparison = versus.compare(base, template.label, objects)
             (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
             (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
     fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
@@ -311,7 +321,6 @@ def write_outputs(results: Path, profile: str, net: str, seeds: int) -> Path:
     (folder / "table_III.csv").write_text(to_csv(ablation))
     (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
     grid = summarize(components, "seen")
-    template = EvalConfig("fagl", "single", profile=profile, net=net)
     fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
     effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")

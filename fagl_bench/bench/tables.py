@@ -122,8 +122,11 @@ def paper_label(label: str) -> str | None:
 
 
 def ablation_label(label: str) -> str:
-    """The paper's Table III row of a FAGL label: 'fagl-lite-quick-d0.5' -> 'fagl-d0.5'."""
-    return f"{label.split('-')[0]}-d{label.rsplit('-d', 1)[1]}"
+    """The paper's Table III row of a FAGL label: 'fagl-lite-quick-d0.5' -> 'fagl-d0.5' (the
+    fields after the tolerance, if any, kept: 'fagl-lite-quick-d1-dqn.lr=0.0003' -> 'fagl-d1-dqn.lr=0.0003')."""
+    parts = label.split("-")
+    at = next((i for i, p in enumerate(parts[1:], 1) if p.startswith("d") and p[1:2].isdigit()), len(parts) - 1)
+    return "-".join([parts[0], *parts[at:]])
 
 
 def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label) -> str:

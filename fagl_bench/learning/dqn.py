@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import torch
@@ -41,7 +42,14 @@ class DQNConfig:
     per_beta: float = 0.4
     bf16: bool = True  # bf16 autocast on the device for speed; weights stay float32
     augment: bool = True  # rotate each replayed sample by a random multiple of the angle step
-    loss: str = "mse"  # "mse" on the feedback (Eq. 7), or "bce" on binary labels (logits out)
+    loss: Literal["mse", "bce"] = "mse"  # "mse" on the feedback (Eq. 7), or "bce" on binary labels (logits out)
+
+    def __post_init__(self) -> None:
+        for name in ("batch", "updates_per_grasp", "tau", "buffer"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"dqn.{name} must be at least 1, got {getattr(self, name)}")
+        if not (self.lr > 0 and 0 < self.lr_decay <= 1 and self.lr_min >= 0):
+            raise ValueError("dqn.lr must be positive, dqn.lr_decay in (0, 1], dqn.lr_min not negative")
 
 
 def double_dqn_target(
