@@ -119,8 +119,8 @@ def test_exploration_schedule_and_uniform_exploration(observations):
 def test_train_rejects_bad_input(tmp_path):
     runner = CliRunner()
     for args, fragment in [
-        (["--delta", "-1"], "--delta must be a positive number"),
-        (["--delta", "0"], "--delta must be a positive number"),
+        (["--delta", "-1"], "'fagl': delta must be a positive number, got -1"),
+        (["--delta", "0"], "'fagl': delta must be a positive number, got 0"),
         (["--method", "random"], "does not learn"),
         (["--profile", "huge"], "unknown --profile"),
         (["--net", "huge"], "unknown --net"),
