@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 import torch
 from typer.testing import CliRunner
@@ -11,7 +13,7 @@ from fagl_bench.bench.train import final_checkpoint, load_trained, train
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import load_checkpoint
-from fagl_bench.learning.device import resolve_device
+from fagl_bench.learning.device import precision, resolve_device
 
 from .test_cli import assert_one_line_error
 
@@ -40,6 +42,7 @@ def test_a_checkpoint_records_its_device_and_loads_on_the_cpu(tmp_path):
     train(config, tmp_path, device="auto")
     meta = load_checkpoint(final_checkpoint(tmp_path, config))["meta"]
     assert meta["device"] == resolve_device("auto")
+    assert meta["precision"] == precision(meta["device"])
     method = load_trained(tmp_path, config, device="cpu")
     assert method.device == "cpu" and next(method.dqn.online.parameters()).device.type == "cpu"
 
@@ -62,3 +65,36 @@ def test_reproduce_on_ray_gives_the_tables_of_local_workers(tmp_path):
         ours = (tmp_path / "ray" / "studies" / "smoke" / name).read_text()
         assert ours == (tmp_path / "local" / "studies" / "smoke" / name).read_text(), name
         assert "aspn-lite-smoke-d1" in ours and "fcgqcnn-lite-smoke-d1" in ours
+
+
+@pytest.mark.parametrize(
+    ("choice", "native", "asked", "expected"),
+    [
+        ("native", True, True, True),
+        ("native", False, True, False),  # an AVX2 CPU emulates bf16 far slower than float32
+        ("native", True, False, False),  # a config's bf16=false is float32 everywhere
+        ("always", False, True, True),
+        ("always", True, False, False),
+        ("never", True, True, False),
+    ],
+)
+def test_bf16_only_where_native_unless_told(monkeypatch, choice, native, asked, expected):
+    from fagl_bench.learning import device
+
+    monkeypatch.setenv("FAGL_BENCH_BF16", choice)
+    monkeypatch.setattr(device, "native_bf16", lambda _: native)
+    with device.autocast("cpu", asked):
+        assert torch.is_autocast_enabled("cpu") is expected
+        assert (torch.ones(2, 2) @ torch.ones(2, 2)).dtype == (torch.bfloat16 if expected else torch.float32)
+    assert device.precision("cpu") == ("bf16" if choice == "always" or (choice == "native" and native) else "float32")
+
+
+def test_a_bad_bf16_choice_is_one_line_and_manifests_record_the_precision(monkeypatch, tmp_path):
+    monkeypatch.setenv("FAGL_BENCH_BF16", "sometimes")
+    args = ["run", "--method", "random", "--attempts", "1", "--results", str(tmp_path)]
+    assert_one_line_error(CliRunner().invoke(app, args), "FAGL_BENCH_BF16='sometimes': choose native, always, never")
+    assert not (tmp_path / "runs").exists()
+    monkeypatch.setenv("FAGL_BENCH_BF16", "never")
+    assert CliRunner().invoke(app, args).exit_code == 0
+    (manifest,) = (tmp_path / "runs").glob("*/manifest.json")
+    assert json.loads(manifest.read_text())["precision"] == "float32"

@@ -233,6 +233,8 @@ def manifest(
 ) -> dict:
     from importlib.metadata import version
 
+    from fagl_bench.learning.device import precision
+
     return {
         "suite": "fagl-bench",
         "version": __version__,
@@ -244,6 +246,7 @@ def manifest(
         "scenes_done": list(scenes_done),
         "wall_s": round(wall_s, 3),
         "device": device,  # where a learned method's networks ran (not part of the run's identity)
+        "precision": precision(device),  # what they computed in there (learning/device.py)
         "physics": DEFAULT_WORLD.physics.as_dict(),
         "protocol": asdict(PROTOCOL),
         "feedback": asdict(config.labels),

@@ -30,7 +30,7 @@ from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.learning.device import resolve_device
+from fagl_bench.learning.device import precision, resolve_device
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
@@ -255,6 +255,7 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
         "budget": config.budget,
         "threads": torch.get_num_threads(),
         "device": getattr(method, "device", "cpu"),
+        "precision": precision(getattr(method, "device", "cpu")),
         "version": __version__,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
