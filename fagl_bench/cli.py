@@ -11,7 +11,6 @@ from typing import Annotated, Optional
 
 import typer
 
-from fagl_bench import __version__
 from fagl_bench import options as opt
 from fagl_bench.messages import one_line_errors
 from fagl_bench.norms import DEFAULT_DEG_NORM
@@ -31,18 +30,8 @@ def command(function: Callable) -> Callable:
     return app.command()(one_line_errors(function))
 
 
-def _version(value: bool) -> None:
-    if value:
-        console.print(f"fagl-bench {__version__}")
-        raise typer.Exit()
-
-
 @app.callback()
-def main(
-    version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
-    ] = False,
-) -> None:
+def main(version: opt.VersionOption = False) -> None:
     """fagl-bench: FAGL and its peers in a PyBullet world of metal workpieces."""
 
 
@@ -116,6 +105,7 @@ def run(
     feedback: opt.FeedbackOption = None,
     angles: opt.AnglesOption = None,
     sets: opt.SetOption = [],  # noqa: B006
+    success: opt.SuccessOption = "strict",
     workers: opt.WorkersOption = 1,
     ray: opt.RayOption = None,
     seeds: opt.SeedsOption = 1,
@@ -131,6 +121,7 @@ def run(
 
     fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
+    options["success"] = success
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
         _run(config, results, force, workers, ray, wait, device)
 
@@ -213,6 +204,7 @@ def ablate(
     profile: opt.ProfileOption = "quick",
     results: opt.ResultsOption = Path("results"),
     workers: opt.WorkersOption = 1,
+    success: opt.SuccessOption = "strict",
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C;
@@ -224,7 +216,7 @@ def ablate(
     from fagl_bench.bench.tables import ablation_label
     from fagl_bench.render import print_effects, summary_table
 
-    options = dict(profile=profile, net=net)
+    options = dict(profile=profile, net=net, success=success)
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
     summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
@@ -250,19 +242,22 @@ def reproduce(
     explore: opt.ExploreOption = "parts",
     method: opt.MethodsOption = [],  # noqa: B006
     sets: opt.SetOption = [],  # noqa: B006
+    success: opt.SuccessOption = "strict",
     ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
     """The whole study: every method trained and evaluated on every scenario and object set at 3
     seeds, both ablations, the tables, FAGL against each peer, the figures. Resumable: run it again."""
     from fagl_bench import door
-    from fagl_bench.bench import study
+    from fagl_bench.bench import outputs, study
     from fagl_bench.registry import resolve_methods
     from fagl_bench.render import print_study, print_study_plan, report
 
     specs = resolve_methods(method)
     fields = door.overrides(sets)
-    jobs = study.plan(profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields)
+    jobs = study.plan(
+        profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields, success
+    )
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
@@ -270,7 +265,7 @@ def reproduce(
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
     wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
     labels = {job.config.label for job in jobs}
-    print_study(wall, study.write_outputs(results, profile, net, seeds, explore, fields, labels))
+    print_study(wall, outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success))
 
 
 @command
@@ -314,6 +309,7 @@ def train(
     seed: Annotated[int, typer.Option(help="Training seed (scenes, exploration, initial weights).")] = 0,
     results: opt.ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
+    success: opt.SuccessOption = "strict",
     workers: opt.TrainWorkersOption = 1,
     wait: opt.WaitOption = False,
     device: opt.DeviceOption = "auto",
@@ -325,7 +321,7 @@ def train(
 
     fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
     options = dict(stage=stage, grasps=grasps, net=net, seed=seed, checkpoint_every=checkpoint_every, explore=explore)
-    config = door.training(method, fields, profile=profile, **options)  # validated before the bar is drawn
+    config = door.training(method, fields, profile=profile, success=success, **options)  # validated before the bar
     try:
         with train_progress(config) as advance:
             result = run_training(config, results, on_grasp=advance, workers=workers, wait=wait, device=device)

@@ -11,12 +11,13 @@ from gymnasium import spaces
 
 from fagl_bench.bench.episode import PROTOCOL, Episode
 from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.errors import FaglError
 from fagl_bench.methods import N_ANGLES
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.rss import RestorativeExecutor
+from fagl_bench.sim.rss import SUCCESS_RULES, RestorativeExecutor, RssConfig
 from fagl_bench.sim.scenes import generate_scene, load_scenario
 from fagl_bench.sim.world import World
 
@@ -43,6 +44,8 @@ class RestorativeGraspEnv(gym.Env):
     (the evaluation protocol's episode, `fagl_bench.bench.episode`). Each episode is a fresh scene
     drawn from training seeds (below the test seeds) by ``self.np_random``.
 
+    ``success`` is the success rule that sets g (``strict`` or ``paper``, as ``--success``).
+
     ## Info
     ``g``, ``outcome``, DEG under every normalization (``deg_union``, ..., ``deg_local_tol``),
     ``adg``, ``adg_hat`` of the last grasp.
@@ -60,7 +63,10 @@ class RestorativeGraspEnv(gym.Env):
         delta: float = 1.0,
         deg_norm: str = DEFAULT_DEG_NORM,
         render_mode: str | None = None,
+        success: str = "strict",
     ):
+        if success not in SUCCESS_RULES:
+            raise FaglError(f"unknown success rule '{success}': choose {' or '.join(SUCCESS_RULES)}")
         self.scenario = load_scenario(scenario)
         self.objects = load_object_set(objects)
         self.render_mode = render_mode
@@ -74,7 +80,7 @@ class RestorativeGraspEnv(gym.Env):
         self.action_space = spaces.MultiDiscrete([n, n, N_ANGLES])
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(DEFAULT_WORLD.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=RssConfig(success=success))
         self.labels = FeedbackConfig(delta=delta, deg_norm=deg_norm)
         self._episode: Episode | None = None
 

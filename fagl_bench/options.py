@@ -7,7 +7,19 @@ from typing import Annotated, Optional
 
 import typer
 
+from fagl_bench import __version__
 from fagl_bench.norms import DEG_NORMS
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"fagl-bench {__version__}")
+        raise typer.Exit()
+
+
+VersionOption = Annotated[
+    bool, typer.Option("--version", callback=_print_version, is_eager=True, help="Print the version.")
+]
 
 OBJECTS_HELP = "Object set: blocks, seen, unseen, or a folder of .urdf/.obj/.stl files."
 ObjectsOption = Annotated[str, typer.Option("--objects", help=OBJECTS_HELP)]
@@ -50,6 +62,13 @@ ExploreOption = Annotated[
     typer.Option(
         help="Where grasps land: parts (exploration uniform over part cells, greedy grasps restricted to them) "
         "or workspace (both anywhere, the paper)."
+    ),
+]
+SuccessOption = Annotated[
+    str,
+    typer.Option(
+        help="Success rule: strict (exactly one part lifted and still held when put back) or paper (the "
+        "fingers hold something after the lift: a double pick succeeds)."
     ),
 ]
 WaitOption = Annotated[

@@ -3,7 +3,7 @@
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench import study
+from fagl_bench.bench import outputs, study
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.run import run_benchmark
 from fagl_bench.cli import app
@@ -71,7 +71,7 @@ def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(
 
 
 def test_outputs_are_the_three_tables_and_the_figures(stored):
-    folder = study.write_outputs(stored, "quick", "lite", seeds=1)
+    folder = outputs.write_outputs(stored, "quick", "lite", seeds=1)
     table = (folder / "table_I.md").read_text()
     assert "| random |" in table and "| oracle |" in table
     names = ("table_II.csv", "table_III.md", "metrics_seen.png", "deg_validation.png", "learning_curves_blocks.png")
@@ -113,7 +113,7 @@ def test_outputs_of_a_study_without_successes_or_fagl(tmp_path):
     rows = study.ResultStore.open(tmp_path).all_rows()
     rows.loc[:, "g"] = False  # as if nothing succeeded: no DEG validation, no FAGL to compare
     study.ResultStore.open(tmp_path).write_rows(rows["run_id"].iloc[0], rows.to_dict("records"))
-    folder = study.write_outputs(tmp_path, "quick", "lite", seeds=6)
+    folder = outputs.write_outputs(tmp_path, "quick", "lite", seeds=6)
     assert (folder / "table_I.md").exists() and (folder / "components.md").exists()
     assert not (folder / "deg_validation.png").exists() and not (folder / "versus_fagl_seen.md").exists()
 

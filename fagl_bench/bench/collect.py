@@ -39,7 +39,7 @@ class SceneCollector:
         self.config = config
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss)
         self.method = config.build()
         self.labeller = AnalyticLabeller(self.world, self.method.context.gripper)
 

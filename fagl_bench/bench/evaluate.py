@@ -53,6 +53,7 @@ class EvalConfig(MethodRun):
     net: str = "lite"
     explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
     overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
+    success: str = "strict"  # the success rule of the rows, and of the training they evaluate
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def check(self) -> None:
@@ -78,8 +79,9 @@ class EvalConfig(MethodRun):
     def train_config(self) -> TrainConfig:
         c = self
         return TrainConfig(
-            c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides, spec=c.spec
-        )
+            c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides,
+            success=c.success, spec=c.spec,
+        )  # fmt: skip
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
@@ -110,6 +112,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
         "col": col,
         "angle": angle,
         "g": attempt.g,
+        "success_rule": config.success,
         "outcome": attempt.outcome,
         "deg_norm": label.deg_norm,
         **attempt.deg.columns(),
@@ -159,7 +162,7 @@ class SceneRunner:
         self._own_world = world is None
         self.world = world or World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss)
         self.method = method or config.spec.make(config.seed, world=self.world)
 
     def play(

@@ -8,8 +8,8 @@ from pathlib import Path
 from fagl_bench.bench import figures
 from fagl_bench.bench.episode import Episode
 from fagl_bench.bench.evaluate import EvalConfig, SceneRunner
+from fagl_bench.bench.outputs import training_logs
 from fagl_bench.bench.store import writable_folder
-from fagl_bench.bench.study import training_logs
 from fagl_bench.bench.tables import object_set_name, stored_rows, summarize
 from fagl_bench.errors import FaglError
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate, load_scenario

@@ -16,6 +16,7 @@ from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import NETS, MethodSpec
 from fagl_bench.registry import method_spec
+from fagl_bench.sim.rss import SUCCESS_RULES, RssConfig
 from fagl_bench.sim.scenes import SCENARIOS
 
 
@@ -78,6 +79,11 @@ def check_explore(explore: str, spec: MethodSpec | None = None) -> None:
         )
 
 
+def check_success(rule: str) -> None:
+    if rule not in SUCCESS_RULES:
+        raise FaglError(f"unknown --success '{rule}': choose {' or '.join(SUCCESS_RULES)}")
+
+
 def protocol_fields(spec: MethodSpec) -> dict[str, str]:
     """The fields of this method's config the harness sets, with the option that sets each."""
     return {k: v for k, v in PROTOCOL_FIELDS.items() if k == "net" or spec.explores}
@@ -94,6 +100,7 @@ class MethodRun:
     profile: str
     explore: str
     overrides: knobs.Overrides
+    success: str
     spec: MethodSpec | None
 
     def __post_init__(self) -> None:
@@ -125,14 +132,23 @@ class MethodRun:
         overrides = tuple((p, v) for p, v in self.overrides if not (self.spec.tolerance and p == "delta"))
         return knobs.suffix(overrides, [name for name, _column in self.spec.tags], sep)
 
+    def rule(self, sep: str) -> str:
+        """'' under the strict success rule (the default); else the rule's name after `sep`."""
+        return "" if self.success == "strict" else f"{sep}{self.success}"
+
+    @property
+    def rss(self) -> RssConfig:
+        """How the restorative manipulation scores its grasps for this run (its success rule)."""
+        return RssConfig(success=self.success)
+
     @property
     def label(self) -> str:
         """The method as it appears in tables: learned ones carry their net, profile, delta and
-        the fields set."""
+        the fields set; any method its success rule when that is not strict."""
         if not self.learned:
-            return self.method
+            return f"{self.method}{self.rule('-')}"
         workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
-        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{self.suffix('-')}"
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{self.suffix('-')}{self.rule('-')}"
 
     def validate(self) -> None:
         """Refuse bad settings (a FaglError naming the option); a config is immutable, so it is
@@ -149,6 +165,7 @@ class MethodRun:
         return {f: getattr(self, f) for f in self.__dataclass_fields__ if f != "spec"}
 
     def check_method(self) -> None:
+        check_success(self.success)
         check_net(self.net)
         check_explore(self.explore, self.spec if self.learned else None)
         if self.learned:
@@ -166,6 +183,7 @@ class TrainConfig(MethodRun):
     checkpoint_every: int = 50
     explore: str = "parts"
     overrides: knobs.Overrides = ()  # the method's config fields set away from their defaults
+    success: str = "strict"  # the success rule that labels its samples (sim/rss.py)
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def check(self) -> None:
@@ -201,7 +219,8 @@ class TrainConfig(MethodRun):
         grasps = f"_{self.grasps}" if self.grasps else ""
         explore = f"__{self.explore}" if self.spec.explores else ""
         budget = f"{self.profile}{stage}{grasps}"
-        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{self.suffix('__')}__seed{self.seed}"
+        fields = f"{self.suffix('__')}{self.rule('__')}"
+        return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{fields}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):
         """The method as this run trains it: its config for the net, profile and fields set; its

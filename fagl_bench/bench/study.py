@@ -4,8 +4,8 @@ The plan is every method (five learned, random, oracle) on every scenario and bo
 plus FAGL trained under C x 0.5 and C x 2 on seen workpieces (Table III), for each seed. Each
 job is a training run or an evaluation run of the suite's own commands, which skip what is
 stored and resume what was interrupted; so does the study. It writes into the results folder's
-`studies/<profile>/`: the three tables (Markdown and CSV) and the figures. Rows, manifests and
-checkpoints stay in the results store, where `fagl-bench table` finds them.
+`studies/<profile>/` the three tables (Markdown and CSV) and the figures (`bench/outputs.py`).
+Rows, manifests and checkpoints stay in the results store, where `fagl-bench table` finds them.
 
 With `workers` = N > 1 the trainings left run N at a time first, each in its own process on one
 thread (the learners of the on-policy methods use their own grasps, so one training cannot be
@@ -17,16 +17,13 @@ network trained on one thread is a different draw from one trained by `fagl-benc
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
-
 from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig, check_explore, check_net, check_profile
+from fagl_bench.bench.profiles import TrainConfig, check_explore, check_net, check_profile, check_success
 from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
 from fagl_bench.bench.workers import check_workers, connect_ray
@@ -80,12 +77,15 @@ def plan(
     explore: str = "parts",
     ablations: bool = True,
     sets: dict[str, str] | None = None,
+    success: str = "strict",
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given: MethodSpecs resolved at the door,
     plugins included; default the built-in ones; without FAGL's ablations if `ablations`
-    is off), in the order they run, with `sets` (config fields) applied to every learned method;
-    bad settings (and a results folder that is not ours) are refused first."""
+    is off), in the order they run, with `sets` (config fields) applied to every learned method
+    and `success` the success rule of every training and evaluation; bad settings (and a results
+    folder that is not ours) are refused first."""
     check_profile(profile)
+    check_success(success)
     check_net(net)
     check_workers(workers)
     check_explore(explore)
@@ -105,7 +105,7 @@ def plan(
         for spec in methods:
             where = explore if spec.explores else "parts"
             for variant in variants(spec) if ablations else [{}]:
-                options = dict(profile=profile, net=net, explore=where, spec=spec)
+                options = dict(profile=profile, net=net, explore=where, success=success, spec=spec)
                 if spec.learned:
                     options["overrides"] = {**(sets or {}), **variant}
                     jobs.append(Job("train", TrainConfig(spec.name, seed=seed, **options)))
@@ -268,76 +268,3 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
         raise
     pool.shutdown()
     return time.perf_counter() - t0, estimated
-
-
-def write_outputs(
-    results: Path, profile: str, net: str, seeds: int, explore: str = "parts", sets: dict | None = None,
-    labels: set[str] | None = None,
-) -> Path:  # fmt: skip
-    """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
-    figures into results/studies/<profile>/, from the rows of the study's `labels` (default: every
-    stored row of the profile and net); FAGL is the one trained with `explore` and `sets`."""
-    from fagl_bench.bench import deg_check, figures, versus
-    from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
-    from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
-
-    folder = Path(results) / "studies" / profile
-    folder.mkdir(parents=True, exist_ok=True)
-    rows = ResultStore.open(results).all_rows()
-    rows = rows[
-        (rows["seed"] < seeds)
-        & ((rows["profile"] == profile) | (rows["profile"] == ""))
-        & (rows["net"].isin([net, ""]))
-    ]
-    if labels is not None:
-        rows = rows[rows["label"].isin(labels)]
-    try:  # FAGL as this study trains it (a study without FAGL may set fields FAGL lacks)
-        template = EvalConfig("fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {})
-    except FaglError:
-        template = EvalConfig("fagl", "single", profile=profile, net=net)
-    components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
-    rows = rows[published(rows)]
-    base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
-    written = {}
-    for number, objects in (("I", "seen"), ("II", "unseen")):
-        table = summarize(base, objects)
-        (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
-        (folder / f"table_{number}.csv").write_text(to_csv(table))
-        figures.metric_bars(table, folder / f"metrics_{objects}.png")
-        written[objects] = table
-        if (base[base["objects"] == objects]["method"] == "fagl").any():
-            comparison = versus.compare(base, template.label, objects)
-            (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
-            (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
-    fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
-    ablation, tolerances = summarize(fagl, "seen"), tolerance_effects(fagl)
-    (folder / "table_III.md").write_text(
-        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
-        + "\n\n"
-        + effects_markdown(tolerances, "delta")
-        + "\n"
-    )
-    (folder / "table_III.csv").write_text(to_csv(ablation))
-    (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
-    grid = summarize(components, "seen")
-    fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
-    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
-    (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
-    (folder / "components.csv").write_text(effects.to_csv(index=False))
-    outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
-    try:  # a study whose rows hold no success carrying the truth has no DEG validation
-        best = deg_check.validate(base, folder / "deg_validation.png")[0]
-    except FaglError:
-        best = None
-    figures.learning_curves(training_logs(results, f"*__{profile}__{net}__*"), folder)
-    (folder / "summary.json").write_text(
-        json.dumps({"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}, indent=1) + "\n"
-    )
-    return folder
-
-
-def training_logs(results: Path, runs: str = "*") -> dict[str, pd.DataFrame]:
-    """The training logs of the stored training runs whose id matches the glob `runs`, by run id."""
-    paths = sorted((Path(results) / "checkpoints").glob(f"{runs}/log.parquet"))
-    return {path.parent.name: read_parquet(path, f"delete {path.parent} to train it again") for path in paths}

@@ -159,7 +159,7 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
     done, scene_counter = position["grasps_done"], position["scene_counter"]
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
-        executor = RestorativeExecutor(world, camera)
+        executor = RestorativeExecutor(world, camera, config=config.rss)
         offset = 0
         for stage_index, stage in enumerate(config.stages):
             stage_end = offset + stage.grasps

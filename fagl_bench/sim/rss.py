@@ -6,6 +6,16 @@ finger distance; (3) lift back to T^l along the same line, g = 1 if the part is 
 let the scene settle and capture O^+; (5) grasp it again and (6) carry it out of the workspace.
 On failure the gripper retreats home. DEG compares the color heightmaps of O^- and O^+.
 
+Two success rules (`RssConfig.success`, docs/design.md 7.23). `strict`, the default: g = 1 iff
+exactly one part rose, the fingers still hold it at T^l, and it is still held when the put-back
+reaches T. `paper`, the paper's own check by the finger distance after the lift: g = 1 iff at
+T^l the fingers stopped apart, each touching a part that rose, so a double pick (one part in each
+finger counts) and a part lost on the way back down are successes. Under either rule whatever
+rose is put back together, and of a double pick the grasped part is the lifted one nearest T:
+the others count as disturbed (they moved). Under `paper` the carry-out takes out every part its
+re-grasp lifts, as a robot drops what it holds in the bin (under `strict` only the grasped part
+was held).
+
 The executor measures and labels nothing: an `Attempt` holds g, the outcome, DEG under every
 normalization and the simulator's truth; `quality.FeedbackConfig.label` makes ADG and feedback.
 
@@ -35,6 +45,17 @@ class RssConfig:
     lift_check_m: float = 0.02  # a part counts as lifted if it rose this much
     move_steps: int = 400  # cap per straight-line move
     settle_steps: int = 480  # cap on letting the scene come to rest before O^+
+    success: str = "strict"  # the success rule: strict or paper (SUCCESS_RULES)
+
+
+SUCCESS_RULES = ("strict", "paper")
+
+
+def succeeded(outcome: str, holding: bool, rule: str) -> bool:
+    """g under a success rule: `holding` is whether the fingers held something at T^l."""
+    if rule == "paper":
+        return holding
+    return outcome == "success"
 
 
 class Outcome:
@@ -118,14 +139,14 @@ class RestorativeExecutor:
         above = np.array([grasp.x, grasp.y, max(t_l[2], float(before.depth.max()) + cfg.clearance_m)])
         gripper.open(instant=True)
         gripper.teleport(above, grasp.phi)
-        outcome, target = self._pick(t, t_l, above, poses_before)
-        if outcome in ("success", "multi_pick"):  # something is held at T^l: put it back gently
+        outcome, target, holding = self._pick(t, t_l, above, poses_before)
+        if outcome in ("success", "multi_pick"):  # something rose to T^l: put it back gently
             put_back = self._put_back(t, t_l, target)
             outcome = put_back if outcome == "success" else outcome
         else:
             gripper.open()
             gripper.move_line(t_l if gripper.tcp[2] < t_l[2] else gripper.tcp, cfg.move_steps)
-        g = outcome == "success"
+        g = succeeded(outcome, holding, cfg.success)
         self._go_home()
         world.settle(cfg.settle_steps)
         after = self.observe()
@@ -152,27 +173,33 @@ class RestorativeExecutor:
         )
         return Outcome(attempt, after, self.observe if g else None)
 
-    def _pick(self, t, t_l, above, poses_before) -> tuple[str, int | None]:
-        """Steps (1)-(3): approach, descend, close, lift. Returns the outcome and the held part."""
+    def _pick(self, t, t_l, above, poses_before) -> tuple[str, int | None, bool]:
+        """Steps (1)-(3): approach, descend, close, lift. Returns the outcome, the grasped part
+        (of several lifted, the one nearest T) and whether the fingers hold something at T^l."""
         gripper, cfg = self.gripper, self.config
         if above[2] > t_l[2] + 1e-6 and gripper.move_line(t_l, cfg.move_steps, guard=True) == "blocked":
-            return "collision", None
+            return "collision", None, False
         if gripper.move_line(t, cfg.move_steps, guard=True) == "blocked":
-            return "collision", None
+            return "collision", None, False
         if gripper.close() < 0.001:
-            return "no_contact", None
+            return "no_contact", None, False
         gripper.move_line(t_l, cfg.move_steps)
         lifted = [
             b
             for b in self.world.parts
             if self.world.pose(b).position[2] - poses_before[b].position[2] > cfg.lift_check_m
         ]
-        held = gripper.held_bodies()
+        touching = gripper.bodies_in_contact()
+        held = touching[0] & touching[1] & set(self.world.parts)  # parts touched by both fingers
+        opened = gripper.opening() >= 0.001
+        # the paper's check: the fingers stopped apart, each on something that rose
+        holding = opened and bool(touching[0] & set(lifted)) and bool(touching[1] & set(lifted))
         if len(lifted) > 1:
-            return "multi_pick", lifted[0]
-        if not lifted or not held or gripper.opening() < 0.001:
-            return "slip_on_lift", None
-        return "success", lifted[0]
+            nearest = min(lifted, key=lambda b: np.hypot(*np.subtract(poses_before[b].position[:2], t[:2])))
+            return "multi_pick", nearest, holding
+        if not lifted or not held or not opened:
+            return "slip_on_lift", None, False
+        return "success", lifted[0], True
 
     def _put_back(self, t, t_l, target) -> str:
         """Step (4): back down the same line, open, retreat to T^l."""
@@ -195,13 +222,19 @@ class RestorativeExecutor:
         same (the paper's robot would simply try again), so the scene always loses that part.
         """
         gripper, cfg = self.gripper, self.config
+        world = self.world
         gripper.teleport(t_l, phi)  # the gripper left T^l free moments ago
-        ok = False
+        heights = {b: world.pose(b).position[2] for b in world.parts}
+        ok, rose = False, []
         reached = gripper.move_line(t, cfg.move_steps, guard=True) != "blocked"
         if reached and gripper.close() >= 0.001:
             gripper.move_line(t_l, cfg.move_steps)
-            ok = target in gripper.held_bodies()
-        self.world.remove_part(target)
+            rose = [b for b in world.parts if world.pose(b).position[2] - heights[b] > cfg.lift_check_m]
+            ok = target in (rose if cfg.success == "paper" else gripper.held_bodies())
+        for body in rose if cfg.success == "paper" else []:  # a double pick leaves the scene whole
+            if body != target:
+                world.remove_part(body)
+        world.remove_part(target)
         self._go_home()
         return ok
 

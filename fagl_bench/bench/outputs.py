@@ -1,0 +1,107 @@
+"""A study's outputs: the three tables, FAGL against each peer, FAGL's components (Markdown and
+CSV), the outcome shares, the DEG validation and the figures, written from the stored rows into
+`results/studies/<profile>/` (`<profile>-<rule>/` under a success rule other than strict).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.store import ResultStore, read_parquet
+from fagl_bench.errors import FaglError
+from fagl_bench.sim.rss import SUCCESS_RULES
+
+
+def study_folder(results: Path, profile: str, success: str = "strict") -> Path:
+    """results/studies/<profile>/, or <profile>-<rule>/ under a success rule other than strict."""
+    return Path(results) / "studies" / (profile if success == "strict" else f"{profile}-{success}")
+
+
+def write_outputs(
+    results: Path, profile: str, net: str, seeds: int, explore: str = "parts", sets: dict | None = None,
+    labels: set[str] | None = None, success: str = "strict",
+) -> Path:  # fmt: skip
+    """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
+    figures into the study's folder (`study_folder`), from the rows of the study's `labels`
+    (default: every stored row of the profile, net and success rule); FAGL is the one trained with
+    `explore`, `sets` and `success`."""
+    from fagl_bench.bench import deg_check, figures, versus
+    from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
+    from fagl_bench.bench.paper import paper_cells
+    from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
+
+    folder = study_folder(results, profile, success)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = ResultStore.open(results).all_rows()
+    rule = rows["success_rule"].fillna("strict") if "success_rule" in rows else "strict"  # older rows: strict
+    rows = rows[
+        (rows["seed"] < seeds)
+        & ((rows["profile"] == profile) | (rows["profile"] == ""))
+        & (rows["net"].isin([net, ""]))
+        & (rule == success)
+    ]
+    if labels is not None:
+        rows = rows[rows["label"].isin(labels)]
+    try:  # FAGL as this study trains it (a study without FAGL may set fields FAGL lacks)
+        template = EvalConfig(
+            "fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {}, success=success
+        )
+    except FaglError:
+        template = EvalConfig("fagl", "single", profile=profile, net=net, success=success)
+    components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
+    rows = rows[published(rows)]
+    base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
+    written = {}
+    for number, objects in (("I", "seen"), ("II", "unseen")):
+        table = summarize(base, objects)
+        (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
+        (folder / f"table_{number}.csv").write_text(to_csv(table))
+        figures.metric_bars(table, folder / f"metrics_{objects}.png")
+        written[objects] = table
+        if (base[base["objects"] == objects]["method"] == "fagl").any():
+            comparison = versus.compare(base, template.label, objects)
+            (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
+            (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
+    fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
+    ablation, tolerances = summarize(fagl, "seen"), tolerance_effects(fagl)
+    (folder / "table_III.md").write_text(
+        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
+        + "\n\n"
+        + effects_markdown(tolerances, "delta")
+        + "\n"
+    )
+    (folder / "table_III.csv").write_text(to_csv(ablation))
+    (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
+    grid = summarize(components, "seen")
+    fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
+    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
+    (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
+    (folder / "components.csv").write_text(effects.to_csv(index=False))
+    outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
+    try:  # a study whose rows hold no success carrying the truth has no DEG validation
+        best = deg_check.validate(base, folder / "deg_validation.png")[0]
+    except FaglError:
+        best = None
+    logs = training_logs(results, f"*__{profile}__{net}__*")
+    logs = {run: log for run, log in logs.items() if rule_of(run) == success}
+    figures.learning_curves(logs, folder)
+    summary = {"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}
+    if success != "strict":  # a strict study's summary reads as it always has
+        summary["success_rule"] = success
+    (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    return folder
+
+
+def rule_of(run_id: str) -> str:
+    """The success rule a training's run id names ('strict' when it names none)."""
+    return next((rule for rule in SUCCESS_RULES if f"__{rule}__seed" in run_id), "strict")
+
+
+def training_logs(results: Path, runs: str = "*") -> dict[str, pd.DataFrame]:
+    """The training logs of the stored training runs whose id matches the glob `runs`, by run id."""
+    paths = sorted((Path(results) / "checkpoints").glob(f"{runs}/log.parquet"))
+    return {path.parent.name: read_parquet(path, f"delete {path.parent} to train it again") for path in paths}
