@@ -152,3 +152,55 @@ def test_q_at_the_executed_pixels_is_the_upsampled_map_there():
     color, depth = torch.rand(1, 3, 224, 224), torch.rand(1, 1, 224, 224) * 0.05
     with torch.no_grad():
         assert torch.allclose(net(color, depth), upsample(net.coarse(color, depth), 224))
+
+
+def test_the_target_net_is_the_online_net_of_every_third_update():
+    replay = PrioritizedReplay(capacity=4, size=8)
+    replay.add(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), (2, 5, 3), reward=2.0)
+    dqn = DoubleDQN(TableNet(), DQNConfig(lr=0.1, lr_decay=1.0, batch=4, bf16=False, augment=False))
+    online, target = [], []
+    for _ in range(7):
+        dqn.update(replay, tiny_tensors)
+        online.append(float(dqn.online.q.detach()[3, 2, 5]))
+        target.append(float(dqn.target.q[3, 2, 5]))
+    # the value climbs at every update; the target holds the copy of updates 3 and 6 (tau = 3)
+    assert len(set(online)) == 7
+    assert target == [0.0, 0.0, online[2], online[2], online[2], online[5], online[5]]
+
+
+def test_the_learning_rate_decays_by_0_9995_per_update_to_its_floor():
+    replay = PrioritizedReplay(capacity=4, size=8)
+    replay.add(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), (2, 5, 3), reward=1.0)
+    dqn = DoubleDQN(TableNet(), DQNConfig(batch=4, bf16=False, augment=False))  # lr 1e-3, decay, floor 1e-4
+    dqn.update(replay, tiny_tensors)
+    assert dqn.lr == pytest.approx(1e-3 * 0.9995, rel=1e-12)
+    dqn.update(replay, tiny_tensors)
+    assert dqn.lr == pytest.approx(1e-3 * 0.9995**2, rel=1e-12)
+    dqn.optimizer.param_groups[0]["lr"] = 1.0002e-4  # one update above the floor: 0.99970 e-4 is below it
+    dqn.update(replay, tiny_tensors)
+    assert dqn.lr == 1e-4
+
+
+def test_epsilon_follows_half_times_0_9998_to_the_t_with_a_floor_of_0_1():
+    from fagl_bench.learning.dqn_agent import DqnAgentConfig
+
+    cfg = DqnAgentConfig()
+    assert (cfg.epsilon_start, cfg.epsilon_decay, cfg.epsilon_min) == (0.5, 0.9998, 0.1)
+    from fagl_bench.learning.agent import AffordanceAgent
+
+    agent = AffordanceAgent.__new__(AffordanceAgent)  # epsilon reads the config and the grasp count only
+    agent.config = cfg
+    for t, expected in ((0, 0.5), (1000, 0.5 * 0.9998**1000), (3000, 0.5 * 0.9998**3000), (9000, 0.1)):
+        agent.grasps_seen = t
+        assert agent.epsilon == pytest.approx(expected, rel=1e-12), t
+    assert 0.409 < 0.5 * 0.9998**1000 < 0.410 and 0.274 < 0.5 * 0.9998**3000 < 0.275  # by hand: e^-0.2, e^-0.6
+
+
+def test_training_scenes_cycle_single_scattered_cluttered():
+    from fagl_bench.bench.profiles import PROFILES, Stage
+
+    mixed = Stage("blocks", "mixed", 9)
+    assert [mixed.scenario_of(i) for i in range(5)] == ["single", "scattered", "cluttered", "single", "scattered"]
+    assert Stage("seen", "cluttered", 9).scenario_of(4) == "cluttered"
+    assert PROFILES["paper"] == (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500))
+    assert PROFILES["quick"] == (Stage("blocks", "mixed", 500), Stage("seen", "mixed", 400))

@@ -7,7 +7,7 @@ every heightmap cell a pixel (`CameraConfig.render_window`, an off-axis projecti
 cell of the workspace, the highest point (its height above the tray floor, its colour and the
 body it belongs to). Cells the camera cannot see (occlusion shadows) stay empty: height 0,
 colour black, body -1. Cells left empty only by sampling aliasing (at least 6 of 8 neighbours
-seen) take the highest neighbour.
+seen) take the neighbour of median height.
 """
 
 from __future__ import annotations
