@@ -183,7 +183,7 @@ def table(
     elif fmt == "csv":
         typer.echo(tables.to_csv(summary), nl=False)
     else:
-        which = {"seen": "Table I", "unseen": "Table II"}.get(summary.objects, summary.objects)
+        which = {"seen": "Table I", "unseen": "Table II"}.get(summary.objects, "Table")
         summary_table(summary, which, reference, tables.paper_label)
     print_damaged(damaged)
 
@@ -310,6 +310,7 @@ def train(
     results: opt.ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
     success: opt.SuccessOption = "strict",
+    force: Annotated[bool, typer.Option(help="Train again from scratch, even if this run is trained.")] = False,
     workers: opt.TrainWorkersOption = 1,
     wait: opt.WaitOption = False,
     device: opt.DeviceOption = "auto",
@@ -324,7 +325,8 @@ def train(
     config = door.training(method, fields, profile=profile, success=success, **options)  # validated before the bar
     try:
         with train_progress(config) as advance:
-            result = run_training(config, results, on_grasp=advance, workers=workers, wait=wait, device=device)
+            options = dict(on_grasp=advance, workers=workers, wait=wait, device=device, force=force)
+            result = run_training(config, results, **options)
             print_training(result, config)
     except KeyboardInterrupt:
         err_console.print("interrupted: run the same command again to resume from the latest checkpoint")

@@ -88,10 +88,11 @@ def config_table(spec, reserved: dict[str, str]) -> Table | Text:
 
 def summary_table(summary, which: str, reference: dict | None, key) -> None:
     """Print a Table I-III summary with intervals (and the paper's rows beside ours)."""
-    from fagl_bench.bench.tables import format_cell
+    from fagl_bench.bench.tables import format_cell, object_set_name
 
+    objects = object_set_name(summary.objects)
     title = (
-        f"{which}: {summary.objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
+        f"{which}: {objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
         "± half the 95 % bootstrap interval; mm: mean true displacement of the other parts"
     )
     out = Table(title=title, box=box.SIMPLE_HEAD)

@@ -151,3 +151,51 @@ def test_a_training_writes_tensorboard_scalars_that_read_back(tmp_path):
     gsr = events.Scalars("charts/gsr")
     assert [e.step for e in gsr] == [1, 2, 3, 4]
     assert gsr[-1].value == pytest.approx(result.log["g"].astype(float).mean())
+
+
+def test_a_truncated_final_checkpoint_is_caught_by_train_and_reproduce_and_force_retrains(tmp_path):
+    from fagl_bench.bench.profiles import TrainConfig
+    from fagl_bench.bench.train import final_checkpoint
+
+    args = ["--method", "aspn", "--profile", "smoke", "--results", str(tmp_path)]
+    assert invoke("train", *args, "--grasps", "2", "--stage", "blocks").exit_code == 0
+    final = final_checkpoint(tmp_path, TrainConfig("aspn", "smoke", stage="blocks", grasps=2))
+    whole = final.read_bytes()
+    final.write_bytes(whole[: len(whole) // 2])  # a copy cut short
+    damaged = invoke("train", *args, "--grasps", "2", "--stage", "blocks")
+    assert_one_line_error(damaged, f"{final} is damaged")
+    assert "--force" in damaged.output
+    retrained = invoke("train", *args, "--grasps", "2", "--stage", "blocks", "--force")
+    assert retrained.exit_code == 0, retrained.output
+    assert final.stat().st_size > len(whole) // 2 and "already trained" not in retrained.output
+
+    study = TrainConfig("aspn", "smoke")  # the study's own training of the same method
+    final = final_checkpoint(tmp_path, study)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    final.write_bytes(whole[:1000])
+    plan = invoke("reproduce", "--profile", "smoke", "--seeds", "1", "--method", "aspn", "--dry-run",
+                  "--results", str(tmp_path))  # fmt: skip
+    assert_one_line_error(plan, f"{final} is damaged")
+
+
+def test_a_user_set_is_tabled_by_its_name_or_its_folder(tmp_path, monkeypatch):
+    from fagl_bench.sim.meshes import write_obj
+
+    from .test_meshes import box_mesh
+
+    folder = tmp_path / "parts" / "objs"
+    folder.mkdir(parents=True)
+    write_obj(folder / "bar.obj", {"bar": box_mesh(0.06, 0.015, 0.015)})
+    write_obj(folder / "block.obj", {"block": box_mesh(0.03, 0.03, 0.02)})
+    results = tmp_path / "results"
+    monkeypatch.chdir(tmp_path / "parts")  # the folder given as a relative path, as a user types it
+    ran = invoke("run", "--method", "random", "--objects", "objs", "--attempts", "2", "--results", str(results))
+    assert ran.exit_code == 0, ran.output
+    rows = pd.read_parquet(next((results / "runs").glob("*/attempts.parquet")))
+    assert set(rows["objects"]) == {str(folder.resolve())}  # rows keep the whole path
+    monkeypatch.chdir(tmp_path)
+    by_name = invoke("table", "--objects", "objs", "--format", "csv", "--results", str(results))
+    by_path = invoke("table", "--objects", str(folder), "--format", "csv", "--results", str(results))
+    assert by_name.exit_code == 0, by_name.output
+    assert by_name.output == by_path.output and by_name.output.splitlines()[1].startswith("objs,random,single")
+    assert_one_line_error(invoke("table", "--objects", "other", "--results", str(results)), "it holds runs of 'objs'")

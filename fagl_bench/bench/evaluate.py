@@ -26,7 +26,7 @@ from fagl_bench.methods import Method, MethodSpec
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
 from fagl_bench.sim.camera import Camera
-from fagl_bench.sim.objects import load_object_set
+from fagl_bench.sim.objects import BUILTIN_SETS, load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate, load_scenario
 from fagl_bench.sim.world import World
@@ -55,6 +55,12 @@ class EvalConfig(MethodRun):
     overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
     success: str = "strict"  # the success rule of the rows, and of the training they evaluate
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        user = Path(self.objects).expanduser()
+        if self.objects not in BUILTIN_SETS and user.exists():  # a user's set: rows keep its whole path
+            object.__setattr__(self, "objects", str(user.resolve()))
 
     def check(self) -> None:
         load_scenario(self.scenario)

@@ -157,7 +157,7 @@ def to_csv(table: SummaryTable) -> str:
     for (method, scenario), values in sorted(table.cells.items()):
         records.append(
             {
-                "objects": table.objects,
+                "objects": object_set_name(table.objects),  # rows keep a user set's path, tables its name
                 "method": method,
                 "scenario": scenario,
                 "deg_norm": "/".join(table.deg_norms),
@@ -211,13 +211,28 @@ def stored_table(
         raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
     damaged = [] if damaged is None else damaged
     rows = stored_rows(results, seeds, damaged)
-    summary = summarize(rows, object_set_name(objects), alpha)
+    summary = summarize(rows, stored_set(rows, objects), alpha)
     if not summary.cells:
         sets = sorted(rows["objects"].map(object_set_name).unique()) if len(rows) else []
         holds = f"it holds runs of {', '.join(repr(s) for s in sets)}" if sets else "it holds no readable run"
         broken = f"; {len(damaged)} damaged: {damaged[0]}" if damaged else ""
         raise FaglError(f"no stored runs for object set '{objects}' in {results}: {holds}{broken}")
     return summary
+
+
+def stored_set(rows: pd.DataFrame, objects: str) -> str:
+    """The `objects` value the rows store for what a user typed: a built-in set's name, a user
+    set's folder (rows keep its resolved path), or a user set's name when one stored folder has it."""
+    stored = set(rows["objects"].unique()) if len(rows) else set()
+    if objects in stored:
+        return objects
+    path = Path(objects).expanduser()
+    if path.exists() and str(path.resolve()) in stored:
+        return str(path.resolve())
+    named = sorted(s for s in stored if object_set_name(s) == objects)
+    if len(named) > 1:
+        raise FaglError(f"--objects '{objects}' names {len(named)} stored sets; give the folder: {', '.join(named)}")
+    return named[0] if named else objects
 
 
 def outcomes_markdown(shares: pd.DataFrame) -> str:

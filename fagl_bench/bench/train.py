@@ -30,6 +30,7 @@ from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
+from fagl_bench.learning.checkpoint import CheckpointError, check_whole
 from fagl_bench.learning.device import precision, resolve_device
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -64,8 +65,10 @@ def train(
     workers: int = 1,
     wait: bool = False,
     device: str = "cpu",
+    force: bool = False,
 ) -> TrainResult:
-    """Train to the budget (resuming from the latest checkpoint); `stop_after` ends early (tests).
+    """Train to the budget (resuming from the latest checkpoint; from scratch with `force`);
+    `stop_after` ends early (tests).
 
     `workers` > 1 plays the training scenes in that many processes, for methods whose training
     data does not depend on their policy (`offline_data`, see bench/collect.py); the others learn
@@ -84,15 +87,19 @@ def train(
     ResultStore.open(results)  # checkpoints live in a results folder of ours
     folder = checkpoint_dir(results, config)
     with folder_lock(folder, f"training {config.run_id}", wait):
-        return _train_locked(config, folder, on_grasp, stop_after, workers, device)
+        return _train_locked(config, folder, on_grasp, stop_after, workers, device, force)
 
 
-def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers, device) -> TrainResult:
+def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, workers, device, force) -> TrainResult:
     latest, final, log_path = folder / "latest.pt", folder / "final.pt", folder / "log.parquet"
     remedy = f"delete {folder} to train this run again"
     offline = config.spec.offline_data
     start = time.perf_counter()
-    if final.exists():  # already trained to this budget
+    if force:  # from scratch: what an earlier training of this run left goes first
+        for path in (final, latest, log_path):
+            path.unlink(missing_ok=True)
+    if final.exists():  # already trained to this budget, if the checkpoint is whole
+        check_final(final, "train with --force to train it again")
         log = read_parquet(log_path, remedy) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
     method = config.build(device=device)
@@ -289,4 +296,17 @@ def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
 
 
 def has_checkpoint(results: Path, config: TrainConfig) -> bool:
-    return final_checkpoint(results, config).exists()
+    """Whether the run is trained: its final checkpoint is there, and whole (a damaged one is
+    one error line naming the file, here where it is met, not when it is loaded)."""
+    final = final_checkpoint(results, config)
+    if not final.exists():
+        return False
+    check_final(final, f"delete {final.parent} (or train with --force) to train it again")
+    return True
+
+
+def check_final(final: Path, remedy: str) -> None:
+    try:
+        check_whole(final)
+    except CheckpointError as exc:
+        raise FaglError(f"{exc}: {remedy}") from None

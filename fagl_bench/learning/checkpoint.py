@@ -7,6 +7,7 @@ is not ours, or a checkpoint of another method gets a clear error instead of a t
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 
 import torch
@@ -34,6 +35,19 @@ def save_checkpoint(path: Path, method: str, config: dict, state: dict, meta: di
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)  # a checkpoint is either the old one or the new one, never half written
+
+
+def check_whole(path: Path) -> None:
+    """Raise CheckpointError unless `path` is a whole torch archive: its zip directory, written
+    last, reads back and names the pickled payload. A truncated file fails here at once, without
+    unpickling anything (a full load of a checkpoint with its replay can take seconds)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            whole = any(name.endswith("/data.pkl") for name in archive.namelist())
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise CheckpointError(f"{path} is damaged ({exc})") from None
+    if not whole:
+        raise CheckpointError(f"{path} is damaged (no payload in the archive)")
 
 
 def load_checkpoint(path: Path, method: str | None = None) -> dict:
