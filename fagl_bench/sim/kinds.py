@@ -43,6 +43,11 @@ class ObjectKind:
     collision_volume_m3: float
     color: tuple[float, float, float, float] | None  # None: a block drawn per scene, or a URDF's own
     friction: tuple[float, float, float]
+    # a URDF kind fitted to the gripper: PyBullet's globalScaling, and each link's mass and
+    # inertia at scale 1 (scaled by s^3 and s^5 when spawned, as a solid of the same density)
+    scale: float = 1.0
+    link_dynamics: tuple[tuple[float, tuple[float, float, float]], ...] = ()
+    shape_points: tuple[tuple[float, float, float], ...] = ()  # a URDF kind's collision points, part frame
 
     @property
     def extent_m(self) -> np.ndarray:
@@ -51,9 +56,10 @@ class ObjectKind:
 
     @cached_property
     def points(self) -> np.ndarray | None:
-        """Vertices of the collision pieces in the part's frame (None for a URDF kind)."""
+        """Vertices of the collision pieces in the part's frame (a URDF kind's measured collision
+        points; None for one whose shapes could not be read)."""
         if self.collision_path is None:
-            return None
+            return np.asarray(self.shape_points) if self.shape_points else None
         return np.concatenate([m.vertices for m in read_obj_groups(self.collision_path).values()])
 
     @property

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fagl_bench.errors import ObjectSetError, ObjectSetWarning
+from fagl_bench.sim.gripper import GripperConfig
 from fagl_bench.sim.kinds import (
     MESH_SUFFIXES,
     STEEL_DENSITY,
@@ -111,7 +112,7 @@ def _user_set(path: Path, fit_gripper: bool) -> ObjectSet:
     for c in candidates:
         try:
             if c.file.suffix.lower() == ".urdf":
-                kinds.append(urdf_kind(c.file, path.name, c.name))
+                kinds.append(urdf_kind(c.file, path.name, c.name, FIT_LONGEST_M if fit_gripper else None))
             else:
                 kinds.append(_mesh_kind(c.file, path.name, fit_gripper, c.name))
         except UnusableObject as exc:
@@ -123,6 +124,16 @@ def _user_set(path: Path, fit_gripper: bool) -> ObjectSet:
         )
     for line in skipped:
         warnings.warn(f"{line}: skipped", ObjectSetWarning, stacklevel=3)
+    opening = GripperConfig().max_opening_m
+    for kind in kinds:  # the smallest side is what a resting part offers the jaws at best
+        if float(kind.extent_m.min()) > opening:
+            size = " x ".join(f"{1000 * v:.0f}" for v in kind.extent_m)
+            warnings.warn(
+                f"'{kind.name}' is {size} mm: no {1000 * opening:.0f} mm jaw closes on it in any resting "
+                "pose; --fit-gripper scales it to 8 cm",
+                ObjectSetWarning,
+                stacklevel=3,
+            )
     return ObjectSet(path.name, tuple(kinds))
 
 

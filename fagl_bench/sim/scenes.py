@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import tomllib
 import zlib
+from collections import Counter
 from dataclasses import asdict, dataclass
 from importlib.resources import files
 from pathlib import Path
@@ -136,6 +137,7 @@ def load_or_generate(world: World, camera: Camera, scenario: Scenario, objects: 
 def generate_scene(world: World, camera: Camera, scenario: Scenario, objects: ObjectSet, seed: int) -> Scene:
     """Draw, drop and settle a scene; the world is left holding it. Deterministic in the seed."""
     stream = zlib.crc32(f"{scenario.name}/{objects.name}".encode())
+    failures: Counter[str] = Counter()
     for attempt in range(MAX_TRIES):
         rng = np.random.default_rng([seed, stream, attempt])
         world.reset()
@@ -145,16 +147,23 @@ def generate_scene(world: World, camera: Camera, scenario: Scenario, objects: Ob
         placed = {"drop": _drop, "spread": _spread, "pile": _pile}[scenario.placement](
             world, scenario, kinds, colors, rng
         )
-        if not placed:
+        if placed is not None:  # no room to place a part: the reason
+            failures[placed] += 1
             continue
         world.settle()
-        if _valid(world, camera, scenario):
+        failure = _invalid(world, camera, scenario)
+        if failure is None:
             parts = tuple(
                 PlacedPart(world.parts[b].name, _round(world.pose(b).position), _round(world.pose(b).orientation), c)
                 for b, c in zip(world.parts, colors)
             )
             return Scene(scenario.name, objects.name, seed, parts)
-    raise ScenarioError(f"could not build a valid '{scenario.name}' scene for seed {seed} in {MAX_TRIES} tries")
+        failures[failure] += 1
+    reasons = "; ".join(f"{reason} ({n}x)" for reason, n in failures.most_common(3))
+    raise ScenarioError(
+        f"could not build a valid '{scenario.name}' scene of '{objects.name}' for seed {seed} in {MAX_TRIES} tries: "
+        f"{reasons}. User meshes or URDFs at their own scale: try --fit-gripper; or another scenario"
+    )
 
 
 def _round(values) -> tuple[float, ...]:
@@ -178,16 +187,17 @@ def _workspace_box(world: World, inset: float) -> tuple[float, float, float, flo
     return x_min + inset, x_max - inset, y_min + inset, y_max - inset
 
 
-def _drop(world, scenario, kinds, colors, rng) -> bool:
+def _drop(world, scenario, kinds, colors, rng) -> str | None:
     for kind, color in zip(kinds, colors):
         x0, x1, y0, y1 = _workspace_box(world, scenario.margin_m)
         z = float(rng.uniform(*scenario.drop_height_m)) + float(np.linalg.norm(kind.extent_m)) / 2
         world.add_part(kind, (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)), z), random_quaternion(rng), color)
-    return True
+    return None
 
 
-def _spread(world, scenario, kinds, colors, rng) -> bool:
-    """Parts in a resting pose (smallest side vertical, maybe upside down) on non-overlapping circles."""
+def _spread(world, scenario, kinds, colors, rng) -> str | None:
+    """Parts in a resting pose (smallest side vertical, maybe upside down) on non-overlapping
+    circles; None when every part found room, else why not."""
     circles: list[tuple[float, float, float]] = []
     for kind, color in zip(kinds, colors):
         r = kind.radius_xy_m
@@ -197,15 +207,15 @@ def _spread(world, scenario, kinds, colors, rng) -> bool:
             if all(np.hypot(x - cx, y - cy) >= r + cr + scenario.gap_m for cx, cy, cr in circles):
                 break
         else:
-            return False
+            return f"no room for '{kind.name}' ({2000 * r:.0f} mm across at any yaw) apart from the others"
         circles.append((x, y, r))
         flip = bool(rng.integers(2))
         bottom = kind.bounds_m[1][2] if flip else -kind.bounds_m[0][2]
         world.add_part(kind, (x, y, bottom + 0.002), yaw_quaternion(float(rng.uniform(0, 2 * np.pi)), flip), color)
-    return True
+    return None
 
 
-def _pile(world, scenario, kinds, colors, rng) -> bool:
+def _pile(world, scenario, kinds, colors, rng) -> str | None:
     """Drop the parts one after another into a temporary square box, then lift the box away.
 
     The box (side `region_m`) keeps the parts on top of each other while they fall; once it is
@@ -234,24 +244,29 @@ def _pile(world, scenario, kinds, colors, rng) -> bool:
     world.settle()
     for body in walls:
         world.remove_body(body)
-    return True
+    return None
 
 
-def _valid(world: World, camera: Camera, scenario: Scenario) -> bool:
-    """Every part rests inside the workspace and on or above the tray; `spread` parts stay apart."""
+def _invalid(world: World, camera: Camera, scenario: Scenario) -> str | None:
+    """Why a settled scene is not valid (None when it is): every part must rest inside the
+    workspace and on or above the tray; `spread` parts must stay apart and be seen."""
     x_min, x_max, y_min, y_max = world.config.workspace.bounds
     tol = 0.003
-    for body in world.parts:
+    for body, kind in world.parts.items():
         lo, hi = world.bounds(body)
-        if lo[0] < x_min - tol or hi[0] > x_max + tol or lo[1] < y_min - tol or hi[1] > y_max + tol or lo[2] < -tol:
-            return False
+        if lo[2] < -tol:
+            return f"'{kind.name}' fell through the tray"
+        if lo[0] < x_min - tol or hi[0] > x_max + tol or lo[1] < y_min - tol or hi[1] > y_max + tol:
+            return f"'{kind.name}' came to rest outside the workspace"
     if scenario.placement == "spread":
         bodies = list(world.parts)
-        if any(world.touching(a, b) for i, a in enumerate(bodies) for b in bodies[i + 1 :]):
-            return False
+        touching = next(((a, b) for i, a in enumerate(bodies) for b in bodies[i + 1 :] if world.touching(a, b)), None)
+        if touching is not None:
+            a, b = (world.parts[body].name for body in touching)
+            return f"'{a}' and '{b}' touch after settling"
         maps = observe(world, camera)
-        return parts_apart(maps.body, bodies)
-    return True
+        return parts_apart_failure(maps.body, {b: world.parts[b].name for b in bodies})
+    return None
 
 
 def part_masks(body_map: np.ndarray, bodies: list[int]) -> dict[int, np.ndarray]:
@@ -270,5 +285,17 @@ def touching_pairs(body_map: np.ndarray, bodies: list[int]) -> set[tuple[int, in
 
 def parts_apart(body_map: np.ndarray, bodies: list[int], min_pixels: int = 20) -> bool:
     """Every part visible with at least `min_pixels` cells, and no two parts touching."""
-    masks = part_masks(body_map, bodies)
-    return all(m.sum() >= min_pixels for m in masks.values()) and not touching_pairs(body_map, bodies)
+    return parts_apart_failure(body_map, {b: str(b) for b in bodies}, min_pixels) is None
+
+
+def parts_apart_failure(body_map: np.ndarray, names: dict[int, str], min_pixels: int = 20) -> str | None:
+    """Why the parts (body: name) are not apart in the heightmap: one seen on fewer than
+    `min_pixels` cells, or two touching; None when they are apart."""
+    bodies = list(names)
+    for body, mask in part_masks(body_map, bodies).items():
+        if mask.sum() < min_pixels:
+            return f"'{names[body]}' shows on {int(mask.sum())} heightmap cells (at least {min_pixels})"
+    pairs = sorted(touching_pairs(body_map, bodies))
+    if pairs:
+        return f"'{names[pairs[0][0]]}' and '{names[pairs[0][1]]}' touch in the heightmap"
+    return None

@@ -231,12 +231,14 @@ def _shape_points(shape) -> tuple[np.ndarray, float] | None:
     return local @ Rotation.from_quat(orn).as_matrix().T + np.asarray(pos), radius
 
 
-def urdf_kind(file: Path, set_name: str, name: str) -> ObjectKind:
+def urdf_kind(file: Path, set_name: str, name: str, fit_longest_m: float | None = None) -> ObjectKind:
     """Measure a user URDF by loading it once into a scratch physics client.
 
     The bounds are those of its base link's collision shapes, from their own dimensions and mesh
-    files (scale included); PyBullet's AABB, used only where a shape has no file to read, is a few
-    millimetres loose.
+    files (the URDF's own scale included); PyBullet's AABB, used only where a shape has no file to
+    read, is a few millimetres loose. With `fit_longest_m` (--fit-gripper) the kind is scaled,
+    after the URDF's own scale, so that its longest side is that long: meshes, collision shapes
+    and joint frames by PyBullet's globalScaling, mass by s^3 and inertia by s^5.
     """
     from fagl_bench.sim.bullet import _quiet, connect, p
 
@@ -251,20 +253,27 @@ def urdf_kind(file: Path, set_name: str, name: str) -> ObjectKind:
         shapes = client.getCollisionShapeData(body, -1)
         lo, hi = client.getAABB(body)
         pos, _ = client.getBasePositionAndOrientation(body)
-        mass = sum(client.getDynamicsInfo(body, link)[0] for link in range(-1, client.getNumJoints(body)))
+        links = [client.getDynamicsInfo(body, link) for link in range(-1, client.getNumJoints(body))]
+        dynamics = tuple((float(info[0]), tuple(float(v) for v in info[2])) for info in links)
     finally:
         client.disconnect()
     if not shapes:
         raise UnusableObject("has no collision geometry")
     measured = [_shape_points(s) for s in shapes]
+    points = np.zeros((0, 3))
     if all(m is not None for m in measured):
         lo_rel = tuple(float(v) for v in np.min([pts.min(axis=0) - r for pts, r in measured], axis=0))
         hi_rel = tuple(float(v) for v in np.max([pts.max(axis=0) + r for pts, r in measured], axis=0))
+        # the shapes' points, a sphere's grown along each axis: what tight world bounds turn
+        axes = np.vstack([np.eye(3), -np.eye(3)])
+        points = np.vstack([(pts[:, None] + r * axes[None]).reshape(-1, 3) if r else pts for pts, r in measured])
     else:
         lo_rel = tuple(float(a - b) for a, b in zip(lo, pos))
         hi_rel = tuple(float(a - b) for a, b in zip(hi, pos))
     if not np.isfinite([*lo_rel, *hi_rel]).all():
         raise UnusableObject("has collision geometry of no finite size")
+    scale = fit_longest_m / float(np.max(np.subtract(hi_rel, lo_rel))) if fit_longest_m else 1.0
+    lo_rel, hi_rel = tuple(v * scale for v in lo_rel), tuple(v * scale for v in hi_rel)
     volume = float(np.prod(np.subtract(hi_rel, lo_rel)))  # an AABB bound: URDFs do not expose their volume
     return ObjectKind(
         name=name,
@@ -273,10 +282,13 @@ def urdf_kind(file: Path, set_name: str, name: str) -> ObjectKind:
         collision_path=None,
         urdf_path=urdf,
         bounds_m=(lo_rel, hi_rel),
-        mass_kg=mass,
+        mass_kg=sum(mass for mass, _ in dynamics) * scale**3,
         inertia_diag=None,
         volume_m3=volume,
         collision_volume_m3=volume,
         color=None,
         friction=STEEL_FRICTION,
+        scale=scale,
+        link_dynamics=dynamics if scale != 1.0 else (),
+        shape_points=tuple(tuple(float(v) * scale for v in point) for point in np.unique(points, axis=0)),
     )

@@ -101,7 +101,12 @@ class World:
     ) -> int:
         """Spawn a part with its centre of mass at `position`; returns its body id."""
         c = self.client
-        if kind.urdf_path is not None:
+        if kind.urdf_path is not None and kind.scale != 1.0:  # fitted: geometry, mass and inertia scaled
+            body = c.loadURDF(str(kind.urdf_path), position, orientation, globalScaling=kind.scale)
+            for link, (mass, inertia) in zip(range(-1, c.getNumJoints(body)), kind.link_dynamics):
+                scaled = tuple(i * kind.scale**5 for i in inertia)
+                c.changeDynamics(body, link, mass=mass * kind.scale**3, localInertiaDiagonal=scaled)
+        elif kind.urdf_path is not None:
             body = c.loadURDF(str(kind.urdf_path), basePosition=position, baseOrientation=orientation)
         else:
             col, vis = self._shape_of(kind)
