@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
@@ -14,7 +13,7 @@ import typer
 from fagl_bench import options as opt
 from fagl_bench.messages import one_line_errors
 from fagl_bench.norms import DEFAULT_DEG_NORM
-from fagl_bench.render import console, err_console
+from fagl_bench.render import err_console
 
 app = typer.Typer(
     name="fagl-bench",
@@ -42,15 +41,10 @@ def objects(
     fit_gripper: opt.FitOption = False,
 ) -> None:
     """List the kinds of an object set with their size and mass."""
-    from fagl_bench.render import object_table
+    from fagl_bench.render import print_objects
     from fagl_bench.sim.objects import load_object_set
 
-    object_set = load_object_set(objects, fit_gripper=fit_gripper)
-    rows = [k.summary() for k in object_set.kinds]
-    if as_json:
-        typer.echo(json.dumps(rows, indent=1))
-    else:
-        console.print(object_table(object_set.name, rows))
+    print_objects(load_object_set(objects, fit_gripper=fit_gripper), as_json)
 
 
 @command
@@ -76,14 +70,9 @@ def methods(
     """List the registered methods (plugins included, with the distribution each comes from): what
     they see and what their samples are labelled with."""
     from fagl_bench import registry
-    from fagl_bench.bench.profiles import protocol_fields
-    from fagl_bench.render import config_table, methods_table, wide
+    from fagl_bench.render import print_methods
 
-    if config is None:
-        wide(160).print(methods_table(registry.methods().values()))
-    else:
-        spec = registry.method_spec(config)
-        wide(120).print(config_table(spec, protocol_fields(spec)))
+    print_methods(registry.methods().values(), None if config is None else registry.method_spec(config))
 
 
 @command
@@ -243,6 +232,8 @@ def reproduce(
     method: opt.MethodsOption = [],  # noqa: B006
     sets: opt.SetOption = [],  # noqa: B006
     success: opt.SuccessOption = "strict",
+    objects: opt.HeldOutOption = [],  # noqa: B006
+    fit_gripper: opt.FitOption = False,
     ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
@@ -256,8 +247,9 @@ def reproduce(
     specs = resolve_methods(method)
     fields = door.overrides(sets)
     jobs = study.plan(
-        profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields, success
-    )
+        profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields, success,
+        tuple(objects), fit_gripper,
+    )  # fmt: skip
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
@@ -265,7 +257,8 @@ def reproduce(
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
     wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
     labels = {job.config.label for job in jobs}
-    print_study(wall, outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success))
+    folder = outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success, tuple(objects))
+    print_study(wall, folder)
 
 
 @command

@@ -64,6 +64,10 @@ ExploreOption = Annotated[
         "or workspace (both anywhere, the paper)."
     ),
 ]
+HeldOutOption = Annotated[
+    list[str],
+    typer.Option("--objects", help="A user set (folder) evaluated beside seen and unseen: table_<name> (repeat)."),
+]
 SuccessOption = Annotated[
     str,
     typer.Option(

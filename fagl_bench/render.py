@@ -6,6 +6,7 @@ callbacks) and draws them; it computes nothing the library does not already retu
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -37,6 +38,20 @@ def heightmap_preview(color, width: int = 56) -> Text:
             text.append("\u2580", style=f"rgb({top[0]},{top[1]},{top[2]}) on rgb({bottom[0]},{bottom[1]},{bottom[2]})")
         text.append("\n")
     return text
+
+
+def print_objects(object_set, as_json: bool) -> None:
+    """`fagl-bench objects`: the kinds of a set with their size and mass, as a table or JSON."""
+    rows = [k.summary() for k in object_set.kinds]
+    print(json.dumps(rows, indent=1)) if as_json else console.print(object_table(object_set.name, rows))
+
+
+def print_methods(specs, config=None) -> None:
+    """`fagl-bench methods`: every registered method, or (`config`, a spec) one method's config."""
+    from fagl_bench.bench.profiles import protocol_fields
+
+    shown = methods_table(specs) if config is None else config_table(config, protocol_fields(config))
+    wide(160 if config is None else 120).print(shown)
 
 
 def object_table(name: str, rows: list[dict]) -> Table:

@@ -81,3 +81,20 @@ def test_a_blob_set_at_its_own_scale_is_refused_in_one_line_by_run(blobs, tmp_pa
     lines = [line for line in result.output.splitlines() if line.strip() and not line.startswith("warning:")]
     assert result.exit_code == 1 and len(lines) == 1 and "Traceback" not in result.output, result.output
     assert lines[0].startswith("error: could not build a valid 'scattered' scene") and "no room for" in lines[0]
+
+
+def test_a_study_evaluates_a_user_set_beside_seen_and_unseen(blobs, tmp_path):
+    from fagl_bench.bench import study
+
+    jobs = study.plan("smoke", 1, 1, methods=None, objects=(str(blobs),), fit_gripper=True)
+    held_out = [j.config for j in jobs if j.kind == "evaluate" and j.config.objects == str(blobs.resolve())]
+    assert len(held_out) == 7 * 3 and all(c.fit_gripper for c in held_out)  # every method, every scenario
+    assert not any(j.config.fit_gripper for j in jobs if j.kind == "evaluate" and j.config.objects == "seen")
+    args = ["reproduce", "--profile", "smoke", "--seeds", "1", "--attempts", "1", "--method", "random", "--objects",
+            str(blobs), "--fit-gripper", "--results", str(tmp_path / "results")]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    table = (tmp_path / "results" / "studies" / "smoke" / "table_blobs.csv").read_text()
+    assert [line.split(",")[:3] for line in table.splitlines()[1:]] == [
+        ["blobs", "random", s] for s in ("cluttered", "scattered", "single")
+    ]

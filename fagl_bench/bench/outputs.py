@@ -23,7 +23,7 @@ def study_folder(results: Path, profile: str, success: str = "strict") -> Path:
 
 def write_outputs(
     results: Path, profile: str, net: str, seeds: int, explore: str = "parts", sets: dict | None = None,
-    labels: set[str] | None = None, success: str = "strict",
+    labels: set[str] | None = None, success: str = "strict", objects: tuple[str, ...] = (),
 ) -> Path:  # fmt: skip
     """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
     figures into the study's folder (`study_folder`), from the rows of the study's `labels`
@@ -32,7 +32,16 @@ def write_outputs(
     from fagl_bench.bench import deg_check, figures, versus
     from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
     from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import ablation_label, outcomes, published, summarize, to_csv, to_markdown
+    from fagl_bench.bench.tables import (
+        ablation_label,
+        object_set_name,
+        outcomes,
+        published,
+        stored_set,
+        summarize,
+        to_csv,
+        to_markdown,
+    )
 
     folder = study_folder(results, profile, success)
     folder.mkdir(parents=True, exist_ok=True)
@@ -55,17 +64,17 @@ def write_outputs(
     components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
-    written = {}
-    for number, objects in (("I", "seen"), ("II", "unseen")):
+    held_out = [(object_set_name(o), stored_set(base, o)) for o in objects]  # user sets: table_<name>
+    for number, objects in (("I", "seen"), ("II", "unseen"), *held_out):
+        name = object_set_name(objects)
         table = summarize(base, objects)
         (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
         (folder / f"table_{number}.csv").write_text(to_csv(table))
-        figures.metric_bars(table, folder / f"metrics_{objects}.png")
-        written[objects] = table
+        figures.metric_bars(table, folder / f"metrics_{name}.png")
         if (base[base["objects"] == objects]["method"] == "fagl").any():
             comparison = versus.compare(base, template.label, objects)
-            (folder / f"versus_fagl_{objects}.md").write_text(versus.to_markdown(comparison) + "\n")
-            (folder / f"versus_fagl_{objects}.csv").write_text(comparison.to_csv(index=False))
+            (folder / f"versus_fagl_{name}.md").write_text(versus.to_markdown(comparison) + "\n")
+            (folder / f"versus_fagl_{name}.csv").write_text(comparison.to_csv(index=False))
     fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
     ablation, tolerances = summarize(fagl, "seen"), tolerance_effects(fagl)
     (folder / "table_III.md").write_text(

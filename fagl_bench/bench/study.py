@@ -30,6 +30,7 @@ from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import MethodSpec
+from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.scenes import SCENARIOS
 
 ABLATION_DELTAS = (0.5, 2.0)
@@ -78,12 +79,15 @@ def plan(
     ablations: bool = True,
     sets: dict[str, str] | None = None,
     success: str = "strict",
+    objects: tuple[str, ...] = (),
+    fit_gripper: bool = False,
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given: MethodSpecs resolved at the door,
     plugins included; default the built-in ones; without FAGL's ablations if `ablations`
     is off), in the order they run, with `sets` (config fields) applied to every learned method
-    and `success` the success rule of every training and evaluation; bad settings (and a results
-    folder that is not ours) are refused first."""
+    and `success` the success rule of every training and evaluation; `objects` are user sets
+    (folders) evaluated as a third object set beside seen and unseen (`fit_gripper`: scaled to the
+    jaws). Bad settings (and a results folder that is not ours) are refused first."""
     check_profile(profile)
     check_success(success)
     check_net(net)
@@ -96,6 +100,8 @@ def plan(
         raise FaglError("--seeds and --attempts must be at least 1")
     if results is not None:
         ResultStore.open(results)
+    for folder in objects:  # a user set is loaded (and refused, if it must be) before anything runs
+        load_object_set(folder, fit_gripper=fit_gripper)
     if methods is None:
         from fagl_bench.registry import resolve_methods
 
@@ -109,9 +115,10 @@ def plan(
                 if spec.learned:
                     options["overrides"] = {**(sets or {}), **variant}
                     jobs.append(Job("train", TrainConfig(spec.name, seed=seed, **options)))
-                for objects in OBJECT_SETS if variant == {} else ("seen",):
+                for held_out in (*OBJECT_SETS, *objects) if variant == {} else ("seen",):
+                    fit = fit_gripper and held_out not in OBJECT_SETS
                     for scenario in SCENARIOS:
-                        config = EvalConfig(spec.name, scenario, objects, attempts, seed, **options)
+                        config = EvalConfig(spec.name, scenario, held_out, attempts, seed, fit_gripper=fit, **options)
                         jobs.append(Job("evaluate", config))
     return jobs
 
