@@ -12,7 +12,7 @@ and VPG's replay: with every new sample, past samples of the opposite label are 
 ranked by surprise (|prediction - label|) and drawn with a power-law preference for the most
 surprising.
 
-Departures (README design notes): no ImageNet-pretrained trunks exist offline, so the trunks
+Departures (docs/design.md 7.5, 7.10): no ImageNet-pretrained trunks exist offline, so the trunks
 start from scratch and the learning rate is 1e-3 instead of VPG's 1e-4 (which is tuned for
 pretrained features; 1e-4 was not tried at the quick budget); `lite` zooms by 1 with an output
 stride of 16 instead of zooming by 2 at stride 32 (the same output resolution at a quarter of
