@@ -1,0 +1,62 @@
+"""The numbers the README and docs/results.md print are the committed study tables' numbers: a
+headline table that drifts from `results/studies/*/table_*.csv` fails here."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CELL = re.compile(r"^(\d\.\d\d) \[(\d\.\d\d), (\d\.\d\d)\] / (\d\.\d\d) / (\d\.\d\d)$")
+SCENARIOS = ("single", "scattered", "cluttered")
+
+
+def table_rows(text: str, header: str) -> list[list[str]]:
+    """The body rows of the Markdown table whose header line is `header`."""
+    lines = text.splitlines()
+    start = lines.index(header) + 2
+    rows = []
+    for line in lines[start:]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip("|").split("|")])
+    return rows
+
+
+def stored_cell(table: pd.DataFrame, method: str, scenario: str) -> tuple[str, ...]:
+    """'GSR [lo, hi] / AADG / AADG|g=1' of the stored cell, each to 2 decimals."""
+    row = table[(table["method"].str.split("-").str[0] == method) & (table["scenario"] == scenario)]
+    assert len(row) == 1, (method, scenario)
+    r = row.iloc[0]
+    return tuple(f"{r[c]:.2f}" for c in ("GSR", "GSR_lo", "GSR_hi", "AADG", "AADG|g=1"))
+
+
+def check(rows: list[list[str]], tables: dict[str, pd.DataFrame], objects_column: bool) -> int:
+    checked = 0
+    for row in rows:
+        method, objects = row[0], row[1] if objects_column else "seen"
+        for scenario, cell in zip(SCENARIOS, row[2:] if objects_column else row[1:]):
+            printed = CELL.match(cell)
+            assert printed, cell
+            assert printed.groups() == stored_cell(tables[objects], method, scenario), (method, objects, scenario)
+            checked += 1
+    return checked
+
+
+def test_the_readme_headline_table_is_the_quick_studys_table_i():
+    readme = (ROOT / "README.md").read_text()
+    rows = table_rows(readme, "| method | single | scattered | cluttered | paper, cluttered |")
+    table = pd.read_csv(ROOT / "results" / "studies" / "quick" / "table_I.csv")
+    assert check(rows, {"seen": table}, objects_column=False) == 7 * 3
+
+
+@pytest.mark.parametrize("study", ["paper"])
+def test_the_paper_budget_table_is_the_committed_study(study):
+    results = (ROOT / "docs" / "results.md").read_text()
+    rows = table_rows(results, "| method | objects | single | scattered | cluttered | paper, cluttered |")
+    folder = ROOT / "results" / "studies" / study
+    tables = {"seen": pd.read_csv(folder / "table_I.csv"), "unseen": pd.read_csv(folder / "table_II.csv")}
+    assert check(rows, tables, objects_column=True) == len(rows) * 3 and len(rows) >= 6
