@@ -133,3 +133,28 @@ def test_reproduce_plans_the_papers_rule_for_every_job(tmp_path):
                                 env={"COLUMNS": "200"})  # fmt: skip
     assert result.exit_code == 0, result.output
     assert "aspn-lite-smoke-d1-paper" in result.output and "random-paper" in result.output
+
+
+@pytest.mark.parametrize("rule", ["strict", "paper"])
+def test_a_part_released_during_the_put_back_is_lost_on_place(world, camera, rule, monkeypatch):
+    kind = load_object_set("blocks").kind("cuboid")
+    executor = RestorativeExecutor(world, camera, config=RssConfig(success=rule))
+    world.reset()
+    body = world.add_part(kind, (0.0, 0.0, -kind.bounds_m[0][2] + 0.0005), (0.0, 0.0, 0.0, 1.0))
+    world.settle()
+    executor.attach()
+    put_back = executor._put_back
+
+    def after_letting_go(t, t_l, target):  # the jaws open at T^l: the part falls 6 cm back to the tray
+        executor.gripper.open(instant=True)
+        world.step(120)
+        return put_back(t, t_l, target)
+
+    monkeypatch.setattr(executor, "_put_back", after_letting_go)
+    attempt = executor.execute(Grasp(0.0, 0.0, 0.008, np.pi / 2), executor.observe()).attempt
+    assert attempt.outcome == "lost_on_place"
+    label = FeedbackConfig().label(attempt)
+    if rule == "strict":  # held at T^l is not enough: the part must reach T in the jaws
+        assert not attempt.g and label.feedback == 0.0 and list(world.parts) == [body]
+    else:  # the paper checks the fingers after the lift only
+        assert attempt.g and label.feedback > 0 and not world.parts
