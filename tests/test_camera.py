@@ -1,8 +1,8 @@
-import cv2
 import numpy as np
 import pytest
 
 from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.quality import binarize
 from fagl_bench.sim.bullet import p
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
@@ -87,11 +87,10 @@ def test_otsu_foreground_agrees_with_the_segmentation(world, camera, objects, sc
     scene = Scene.from_json(fixed_scene_path(scenario, objects, seed).read_text())
     bodies = build_scene(world, scene, load_object_set(objects))
     maps = observe(world, camera)
-    gray = cv2.cvtColor(maps.color, cv2.COLOR_RGB2GRAY)
-    _, binary = cv2.threshold(gray, 0, 1, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    binary = binarize(maps.color)  # B(I), as DEG reads it: Otsu with its floor
     truth = np.isin(maps.body, bodies)
     assert truth.sum() > 100
-    assert (binary.astype(bool) == truth).mean() >= 0.98
+    assert (binary == truth).mean() >= 0.98
 
 
 def test_otsu_separates_random_block_colors(world, camera):
@@ -101,10 +100,8 @@ def test_otsu_separates_random_block_colors(world, camera):
     blocks = load_object_set("blocks")
     generate_scene(world, Camera(DEFAULT_WORLD.camera), load_scenario("scattered"), blocks, seed=5)
     maps = observe(world, camera)
-    gray = cv2.cvtColor(maps.color, cv2.COLOR_RGB2GRAY)
-    _, binary = cv2.threshold(gray, 0, 1, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     truth = np.isin(maps.body, list(world.parts))
-    assert (binary.astype(bool) == truth).mean() >= 0.98
+    assert (binarize(maps.color) == truth).mean() >= 0.98
 
 
 def _floor_pixels_per_cell(camera, z: float = 0.0) -> np.ndarray:

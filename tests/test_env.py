@@ -16,7 +16,6 @@ def test_env_passes_the_gymnasium_checker():
 def test_env_is_registered_and_rewards_with_the_feedback():
     from baselines.references import OracleMethod
     from fagl_bench.methods import MethodContext
-    from fagl_bench.quality import adg_hat, tolerance
     from fagl_bench.types import Observation
 
     env = gym.make(ENV_ID, scenario="single", objects="seen")
@@ -29,7 +28,9 @@ def test_env_is_registered_and_rewards_with_the_feedback():
         obs, reward, terminated, truncated, info = env.step(np.array([row, col, angle]))
         assert info["g"] and terminated and not truncated  # the single part was carried out
         p = info["deg_local_tol"]  # the default normalization
-        assert info["adg"] == 1 - p and info["adg_hat"] == adg_hat(p, tolerance()) and info["deg_union"] > p
+        # Eq. 8 with C = (0, 1/4, 1/2, 3/4): 1 at P = 0, then 3/4, 1/2, 1/4 up to each c_i, 0 beyond
+        expected = 1.0 if p == 0 else next((1 - c for c in (0.25, 0.5, 0.75) if p <= c), 0.0)
+        assert info["adg"] == 1 - p and info["adg_hat"] == expected and info["deg_union"] > p
         assert reward == (1.0 + info["adg_hat"] if info["adg"] > 0.25 else 0.5)  # Eq. 9 with r = 1, e = 0.5
         obs, info = env.reset(seed=5)
         obs, reward, terminated, truncated, info = env.step(np.array([223, 0, 0]))  # the empty corner
