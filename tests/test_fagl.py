@@ -143,8 +143,7 @@ def test_a_corrupt_checkpoint_gets_a_clear_error(tmp_path):
     result = runner.invoke(
         app, ["run", "--method", "fagl", "--profile", "smoke", "--attempts", "1", "--results", str(tmp_path)]
     )
-    assert_one_line_error(result, f"{path} is damaged")  # found where it is met, before any load
-    assert "--force" in result.output
+    assert_one_line_error(result, "not a readable fagl-bench checkpoint")  # no seal: found when loaded
 
 
 def test_latency_times_the_decision():

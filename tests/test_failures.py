@@ -169,13 +169,15 @@ def test_a_truncated_final_checkpoint_is_caught_by_train_and_reproduce_and_force
     assert retrained.exit_code == 0, retrained.output
     assert final.stat().st_size > len(whole) // 2 and "already trained" not in retrained.output
 
+    sealed, current = final.with_name("final.pt.sha256").read_text(), final.read_bytes()
     study = TrainConfig("aspn", "smoke")  # the study's own training of the same method
     final = final_checkpoint(tmp_path, study)
     final.parent.mkdir(parents=True, exist_ok=True)
-    final.write_bytes(whole[:1000])
+    final.write_bytes(current[:-1] + bytes([current[-1] ^ 1]))  # the right size, one bit flipped
+    final.with_name("final.pt.sha256").write_text(sealed)
     plan = invoke("reproduce", "--profile", "smoke", "--seeds", "1", "--method", "aspn", "--dry-run",
                   "--results", str(tmp_path))  # fmt: skip
-    assert_one_line_error(plan, f"{final} is damaged")
+    assert_one_line_error(plan, f"{final} is damaged (its contents changed since it was written)")
 
 
 def test_a_user_set_is_tabled_by_its_name_or_its_folder(tmp_path, monkeypatch):

@@ -30,7 +30,7 @@ from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
 from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.learning.checkpoint import CheckpointError, check_whole
+from fagl_bench.learning.checkpoint import CheckpointError, check_whole, seal, seal_path
 from fagl_bench.learning.device import precision, resolve_device
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
@@ -96,7 +96,7 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
     offline = config.spec.offline_data
     start = time.perf_counter()
     if force:  # from scratch: what an earlier training of this run left goes first
-        for path in (final, latest, log_path):
+        for path in (final, seal_path(final), latest, log_path):
             path.unlink(missing_ok=True)
     if final.exists():  # already trained to this budget, if the checkpoint is whole
         check_final(final, "train with --force to train it again")
@@ -146,6 +146,7 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
     done = position["grasps_done"]
     if done >= config.budget:
         _save(method, final, config, position, log_rows, log_path)
+        seal(final)  # its size and hash, so a damaged copy is found before it is called trained
         from fagl_bench.bench.figures import training_curve
 
         title = f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})"

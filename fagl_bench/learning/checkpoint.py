@@ -6,8 +6,8 @@ is not ours, or a checkpoint of another method gets a clear error instead of a t
 
 from __future__ import annotations
 
+import hashlib
 import os
-import zipfile
 from pathlib import Path
 
 import torch
@@ -37,17 +37,33 @@ def save_checkpoint(path: Path, method: str, config: dict, state: dict, meta: di
     os.replace(tmp, path)  # a checkpoint is either the old one or the new one, never half written
 
 
+def seal_path(path: Path) -> Path:
+    return Path(path).with_name(Path(path).name + ".sha256")
+
+
+def seal(path: Path) -> None:
+    """Record a written checkpoint's size and SHA-256 beside it (`<name>.sha256`), whatever format
+    its method saved it in, so a copy cut short or changed can be told from it without loading it."""
+    seal_path(path).write_text(f"{_digest(path)} {Path(path).stat().st_size}\n")
+
+
 def check_whole(path: Path) -> None:
-    """Raise CheckpointError unless `path` is a whole torch archive: its zip directory, written
-    last, reads back and names the pickled payload. A truncated file fails here at once, without
-    unpickling anything (a full load of a checkpoint with its replay can take seconds)."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            whole = any(name.endswith("/data.pkl") for name in archive.namelist())
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise CheckpointError(f"{path} is damaged ({exc})") from None
-    if not whole:
-        raise CheckpointError(f"{path} is damaged (no payload in the archive)")
+    """Raise CheckpointError unless `path` is what was sealed: its size first (a truncated copy
+    fails at once), then its SHA-256. A checkpoint written before seals existed is not checked."""
+    sealed = seal_path(path)
+    if not sealed.exists():
+        return
+    digest, size = sealed.read_text().split()
+    actual = Path(path).stat().st_size
+    if actual != int(size):
+        raise CheckpointError(f"{path} is damaged ({actual} bytes, {size} written)")
+    if _digest(path) != digest:
+        raise CheckpointError(f"{path} is damaged (its contents changed since it was written)")
+
+
+def _digest(path: Path) -> str:
+    with open(path, "rb") as file:
+        return hashlib.file_digest(file, "sha256").hexdigest()
 
 
 def load_checkpoint(path: Path, method: str | None = None) -> dict:
