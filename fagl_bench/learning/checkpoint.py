@@ -54,11 +54,18 @@ def check_whole(path: Path) -> None:
     if not sealed.exists():
         return
     digest, size = sealed.read_text().split()
-    actual = Path(path).stat().st_size
-    if actual != int(size):
-        raise CheckpointError(f"{path} is damaged ({actual} bytes, {size} written)")
+    stat = Path(path).stat()
+    if stat.st_size != int(size):
+        raise CheckpointError(f"{path} is damaged ({stat.st_size} bytes, {size} written)")
+    key = (str(Path(path).resolve()), stat.st_size, stat.st_mtime_ns, digest)
+    if key in _WHOLE:  # a study asks about its checkpoints many times: each file is hashed once
+        return
     if _digest(path) != digest:
         raise CheckpointError(f"{path} is damaged (its contents changed since it was written)")
+    _WHOLE.add(key)
+
+
+_WHOLE: set[tuple] = set()  # checkpoints found whole in this process, by path, size, mtime and seal
 
 
 def _digest(path: Path) -> str:
