@@ -9,6 +9,7 @@ from contextlib import contextmanager
 from functools import wraps
 
 import typer
+from rich.markup import escape
 
 from fagl_bench.errors import FaglError, SuiteWarning
 from fagl_bench.render import err_console
@@ -24,7 +25,7 @@ def one_line_errors(command: Callable) -> Callable:
             try:
                 return command(*args, **kwargs)
             except FaglError as exc:
-                err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+                err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
                 raise typer.Exit(code=1) from None
 
     return wrapper
@@ -38,7 +39,7 @@ def one_line_warnings() -> Iterator[None]:
     def one_line(message, category, *rest, **kw):
         if not issubclass(category, SuiteWarning):
             return show(message, category, *rest, **kw)
-        err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+        err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False, soft_wrap=True)
 
     warnings.showwarning = one_line
     try:

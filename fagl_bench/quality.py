@@ -23,7 +23,7 @@ import numpy as np
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
 from fagl_bench.types import Attempt, Deg
 
-__all__ = ["DEG_NORMS", "Deg", "FeedbackConfig", "Label", "adg", "adg_hat", "binarize", "deg", "feedback"]
+__all__ = ["DEG_NORMS", "Deg", "FeedbackConfig", "Jaws", "Label", "adg", "adg_hat", "binarize", "deg", "feedback"]
 ADG_STEPS = ("equation", "figure")
 OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black shadows below this
 CELL_KERNEL = np.ones((3, 3), np.uint8)  # one cell in every direction
@@ -47,11 +47,15 @@ def changed_pixels(before: np.ndarray, after: np.ndarray) -> tuple[int, int]:
     an edge in the other image explains: a pixel that turned background counts only if no
     foreground of B(I^+) lies within one cell of it, and one that turned foreground only if no
     foreground of B(I^-) does (the boundary tolerance of docs/design.md 7.18)."""
+    changed, unexplained = changed_masks(before, after)
+    return int(np.count_nonzero(changed)), int(np.count_nonzero(unexplained))
+
+
+def changed_masks(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The changed pixels and the unexplained ones of `changed_pixels`, as bool masks."""
     grown_before = cv2.dilate(before.view(np.uint8), CELL_KERNEL).view(bool)
     grown_after = cv2.dilate(after.view(np.uint8), CELL_KERNEL).view(bool)
-    changed = before != after
-    unexplained = (before & ~grown_after) | (after & ~grown_before)
-    return int(np.count_nonzero(changed)), int(np.count_nonzero(unexplained))
+    return before != after, (before & ~grown_after) | (after & ~grown_before)
 
 
 def footprint(before: np.ndarray, depth: np.ndarray, region: np.ndarray) -> np.ndarray:
@@ -79,13 +83,42 @@ def jaw_region(
 ) -> np.ndarray:
     """The heightmap cells between the open jaws of a grasp centred at (row, col) whose fingers
     close along phi (rows grow towards -y), as a bool mask; lengths in cells."""
+    mask = np.zeros(shape, np.uint8)
+    cv2.fillConvexPoly(mask, np.round(jaw_corners(row, col, phi, half_length, half_width)).astype(np.int32), 1)
+    return mask.view(bool)
+
+
+def jaw_corners(row: float, col: float, phi: float, half_length: float, half_width: float) -> np.ndarray:
+    """The four corners of the jaws' closing rectangle as (column, row) cell coordinates, (4, 2)."""
     u = np.array([np.cos(phi), -np.sin(phi)])  # (column, row) direction of closing
     v = np.array([-u[1], u[0]])
     centre = np.array([col, row], dtype=float)
-    corners = [centre + a * half_length * u + b * half_width * v for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    mask = np.zeros(shape, np.uint8)
-    cv2.fillConvexPoly(mask, np.round(np.array(corners)).astype(np.int32), 1)
-    return mask.view(bool)
+    signs = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    return np.array([centre + a * half_length * u + b * half_width * v for a, b in signs])
+
+
+@dataclass(frozen=True)
+class Jaws:
+    """A grasp's open jaws on the heightmap grid: the cell of their centre, the direction phi they
+    close along (rad, counter-clockwise from +x in the top view, where rows grow towards -y), the
+    opening between them and a finger's width (m). DEG looks for the grasped part between them."""
+
+    row: int
+    col: int
+    phi: float
+    opening_m: float
+    finger_width_m: float
+
+    def _halves(self, resolution_m: float) -> tuple[float, float]:
+        return self.opening_m / 2 / resolution_m, self.finger_width_m / 2 / resolution_m
+
+    def region(self, shape: tuple[int, int], resolution_m: float) -> np.ndarray:
+        """The cells between the jaws, as a bool mask."""
+        return jaw_region(shape, float(self.row), float(self.col), self.phi, *self._halves(resolution_m))
+
+    def corners(self, resolution_m: float) -> np.ndarray:
+        """The closing rectangle's corners as (column, row) cell coordinates, (4, 2)."""
+        return jaw_corners(float(self.row), float(self.col), self.phi, *self._halves(resolution_m))
 
 
 def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -> Deg:
@@ -98,8 +131,19 @@ def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -
 def deg(color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray) -> Deg:
     """DEG P of a restorative manipulation from the heightmaps of I^- and I^+ (Eq. 1); `region`
     is the cells between the grasp's open jaws, which finds the grasped part in I^-."""
+    return measure(color_before, color_after, depth_before, region)[0]
+
+
+def measure(
+    color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray
+) -> tuple[Deg, dict[str, np.ndarray]]:
+    """DEG as `deg` gives it, with the masks it is counted on: `before` and `after` (Otsu),
+    the grasped part's `footprint`, the `changed` pixels and the `unexplained` ones."""
     before, after = binarize(color_before), binarize(color_after)
-    return deg_from_binary(before, after, int(np.count_nonzero(footprint(before, depth_before, region))))
+    part = footprint(before, depth_before, region)
+    changed, unexplained = changed_masks(before, after)
+    masks = {"before": before, "after": after, "footprint": part, "changed": changed, "unexplained": unexplained}
+    return deg_from_binary(before, after, int(np.count_nonzero(part))), masks
 
 
 def adg(p: float) -> float:
@@ -162,10 +206,14 @@ class FeedbackConfig:
 
     def label(self, attempt: Attempt) -> Label:
         """A = 1 - P (Eq. 2), A_hat (Eq. 8) and R (Eq. 9) of a measured attempt."""
-        p = attempt.deg.value(self.deg_norm)
+        return self.grade(attempt.deg, attempt.g)
+
+    def grade(self, measured: Deg, g: bool) -> Label:
+        """The label of DEG `measured` for a grasp whose flag is g (what `label` makes of an attempt)."""
+        p = measured.value(self.deg_norm)
         c = self.c
         a, a_hat = adg(p), adg_hat(p, c)
-        return Label(self.deg_norm, p, a, a_hat, feedback(attempt.g, a, a_hat, c, self.r, self.e))
+        return Label(self.deg_norm, p, a, a_hat, feedback(g, a, a_hat, c, self.r, self.e))
 
 
 def feedback(g: bool, a: float, a_hat: float, c: tuple[float, ...], r: float = 1.0, e: float = 0.5) -> float:

@@ -12,7 +12,8 @@ seen) take the neighbour of median height.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -33,11 +34,36 @@ class Capture:
 @dataclass(frozen=True)
 class Heightmaps:
     """Vertical projections over the workspace grid: color (P, P, 3) uint8, depth (P, P) float32
-    metres above the tray floor, body (P, P) int32 (simulator truth, for tests and metrics only)."""
+    metres above the tray floor, body (P, P) int32 (simulator truth, for tests and metrics only),
+    and the camera frame they were projected from (what `run --save-captures` writes)."""
 
     color: np.ndarray
     depth: np.ndarray
     body: np.ndarray
+    capture: Capture | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Pinhole:
+    """A pinhole depth camera as a capture folder records it: image size, intrinsics K (3 x 3) and
+    the camera-to-world pose (4 x 4, OpenCV optical axes: x right, y down, z forward). Depth is
+    metres along the optical axis (z), as a RealSense or ROS (REP 118) gives it."""
+
+    width: int
+    height: int
+    intrinsics: np.ndarray
+    pose: np.ndarray
+
+    @cached_property
+    def _rays_world(self) -> np.ndarray:
+        (fx, _, cx), (_, fy, cy) = self.intrinsics[0], self.intrinsics[1]
+        u, v = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
+        rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+        return (rays @ self.pose[:3, :3].T).astype(np.float32)  # scaled by depth along the axis
+
+    def points_world(self, depth: np.ndarray) -> np.ndarray:
+        """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
+        return self._rays_world * depth.reshape(-1, 1) + self.pose[:3, 3].astype(np.float32)
 
 
 class Camera:
@@ -51,10 +77,10 @@ class Camera:
         left, right = -cx / fx * near, (self.width - cx) / fx * near
         top, bottom = cy / fy * near, -(self.height - cy) / fy * near
         self._projection = p.computeProjectionMatrix(left, right, bottom, top, near, cfg.far_m)
-        u, v = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
-        rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
-        self._rays_world = (rays @ self._rotation.T).astype(np.float32)  # scaled by depth along the axis
-        self._eye = np.asarray(cfg.eye, dtype=np.float32)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = self._rotation, cfg.eye
+        self.pinhole = Pinhole(self.width, self.height, np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]]), pose)
+        self._rays_world = self.pinhole._rays_world
 
     def capture(self, client) -> Capture:
         cfg = self.config
@@ -80,8 +106,7 @@ class Camera:
         return Capture(np.ascontiguousarray(rgba[..., :3]), depth.astype(np.float32), body)
 
     def points_world(self, depth: np.ndarray) -> np.ndarray:
-        """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
-        return self._rays_world * depth.reshape(-1, 1) + self._eye
+        return self.pinhole.points_world(depth)
 
     def pixel_of(self, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project world points to (u, v) pixel coordinates (columns, rows) of the full frame."""
@@ -91,7 +116,8 @@ class Camera:
         return u, v
 
 
-def project_heightmaps(capture: Capture, camera: Camera, workspace: WorkspaceConfig) -> Heightmaps:
+def project_heightmaps(capture: Capture, camera: Camera | Pinhole, workspace: WorkspaceConfig) -> Heightmaps:
+    """The heightmaps of a frame seen by `camera` (the simulated one or a capture folder's)."""
     n = workspace.pixels
     points = camera.points_world(capture.depth)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
@@ -119,7 +145,7 @@ def project_heightmaps(capture: Capture, camera: Camera, workspace: WorkspaceCon
     seen[cells] = True
     maps = [height.reshape(n, n), color.reshape(n, n, 3), body.reshape(n, n)]
     _fill_aliasing_holes(maps, seen.reshape(n, n))
-    return Heightmaps(color=maps[1], depth=maps[0], body=maps[2])
+    return Heightmaps(color=maps[1], depth=maps[0], body=maps[2], capture=capture)
 
 
 def _fill_aliasing_holes(maps: list[np.ndarray], seen: np.ndarray) -> None:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fagl_bench.quality import deg, jaw_region
+from fagl_bench.quality import Jaws, deg
 from fagl_bench.sim.antipodal import mu_min
 from fagl_bench.sim.camera import Camera, Heightmaps, observe
 from fagl_bench.sim.gripper import Gripper, GripperConfig
@@ -59,13 +59,15 @@ def succeeded(outcome: str, holding: bool, rule: str) -> bool:
 
 
 class Outcome:
-    """What the restorative manipulation did: the measured attempt, O^+, and the scene as the
-    next grasp will see it. That last view is rendered when it is first asked for, so a scene
-    that ends with this grasp (cleared, given up, its attempts counted) costs no render; nothing
-    moves the world in between, so it is the same view."""
+    """What the restorative manipulation did: the measured attempt, O^- and O^+ it was measured
+    on, and the scene as the next grasp will see it. That last view is rendered when it is first
+    asked for, so a scene that ends with this grasp (cleared, given up, its attempts counted)
+    costs no render; nothing moves the world in between, so it is the same view."""
 
-    def __init__(self, attempt: Attempt, after: Heightmaps, next_view: Callable[[], Heightmaps] | None = None):
-        self.attempt, self.after = attempt, after
+    def __init__(
+        self, attempt: Attempt, before: Heightmaps, after: Heightmaps, next_view: Callable[[], Heightmaps] | None = None
+    ):
+        self.attempt, self.before, self.after = attempt, before, after
         self._next_view, self._next = next_view, None if next_view else after
 
     @property
@@ -115,14 +117,11 @@ class RestorativeExecutor:
             maps_or_obs.depth, row, col, angle_index, n_angles, self.world.config.workspace, self.gripper_config
         )
 
-    def jaws(self, grasp: Grasp, shape: tuple[int, int]) -> np.ndarray:
-        """The heightmap cells between the grasp's open jaws, where DEG looks for the grasped part."""
-        ws, cfg = self.world.config.workspace, self.gripper_config
-        row, col = ws.pixel_of(grasp.x, grasp.y)
-        half_length = min(grasp.omega, cfg.max_opening_m) / 2 / ws.resolution_m
-        return jaw_region(
-            shape, float(row), float(col), grasp.phi, half_length, cfg.finger_width_m / 2 / ws.resolution_m
-        )
+    def jaws(self, grasp: Grasp) -> Jaws:
+        """The grasp's open jaws on the heightmap grid, where DEG looks for the grasped part."""
+        row, col = self.world.config.workspace.pixel_of(grasp.x, grasp.y)
+        cfg = self.gripper_config
+        return Jaws(int(row), int(col), grasp.phi, min(grasp.omega, cfg.max_opening_m), cfg.finger_width_m)
 
     # --- one attempt -----------------------------------------------------------------------
 
@@ -157,11 +156,12 @@ class RestorativeExecutor:
             carried = self._carry_out(t, t_l, grasp.phi, target)
             world.settle(cfg.settle_steps)
 
+        region = self.jaws(grasp).region(before.depth.shape, world.config.workspace.resolution_m)
         attempt = Attempt(
             grasp=grasp,
             g=g,
             outcome=outcome,
-            deg=deg(before.color, after.color, before.depth, self.jaws(grasp, before.depth.shape)),
+            deg=deg(before.color, after.color, before.depth, region),
             disturbance=moved,
             grasped_kind=grasped_kind,
             carried_out=carried,
@@ -171,7 +171,7 @@ class RestorativeExecutor:
             total_s=time.perf_counter() - start,
             mu_min=friction,
         )
-        return Outcome(attempt, after, self.observe if g else None)
+        return Outcome(attempt, before, after, self.observe if g else None)
 
     def _pick(self, t, t_l, above, poses_before) -> tuple[str, int | None, bool]:
         """Steps (1)-(3): approach, descend, close, lift. Returns the outcome, the grasped part
