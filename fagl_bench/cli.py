@@ -11,6 +11,7 @@ from typing import Annotated, Optional
 import typer
 
 from fagl_bench import options as opt
+from fagl_bench.cli_quality import quality
 from fagl_bench.messages import one_line_errors
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.render import err_console
@@ -100,6 +101,7 @@ def run(
     seeds: opt.SeedsOption = 1,
     wait: opt.WaitOption = False,
     device: opt.DeviceOption = "auto",
+    save_captures: opt.SaveCapturesOption = False,
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
@@ -112,7 +114,7 @@ def run(
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
     options["success"] = success
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
-        _run(config, results, force, workers, ray, wait, device)
+        _run(config, results, force, workers, ray, wait, device, save_captures)
 
 
 @command
@@ -130,15 +132,15 @@ def demo(
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run(config, results: Path, force=False, workers=1, ray: str | None = None, wait=False, device="auto") -> None:
+def _run(config, results: Path, force=False, workers=1, ray=None, wait=False, device="auto", captures=False) -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
     from fagl_bench.bench.run import check_run, run_benchmark
     from fagl_bench.render import print_run, run_progress
 
     check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device)
-    print_run(result, config)
+        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device, captures)
+    print_run(result, config, captures)
 
 
 @command
@@ -338,3 +340,6 @@ def latency(
     from fagl_bench.render import print_latency
 
     print_latency(method, measure_latency(method, net=net, calls=calls, device=device))
+
+
+command(quality)

@@ -118,3 +118,10 @@ ConfigOption = Annotated[
     Optional[str],  # noqa: UP045
     typer.Option("--config", help="Print this method's config fields (for --set), types and defaults."),
 ]
+SaveCapturesOption = Annotated[
+    bool,
+    typer.Option(
+        "--save-captures",
+        help="Write each attempt's before and after frames and grasp.json under the run (captures/<attempt>/).",
+    ),
+]

@@ -235,10 +235,12 @@ def print_scene(report, seed: int, preview: bool) -> None:
         console.print(f"  wrote {path}")
 
 
-def print_run(result, config) -> None:
+def print_run(result, config, captures: bool = False) -> None:
     """One line for a finished (or already stored) evaluation run."""
     rate = len(result.rows) / max(result.wall_s, 1e-9)
     stored = "already stored (--force runs it again)" if result.skipped else f"{rate:.2f} attempts/s"
+    if captures:
+        stored += "; no frame saved: a stored run is not played" if result.skipped else f"; frames: {result.folder}"
     console.print(
         f"{result.run_id}: {len(result.rows)} attempts, GSR {result.gsr:.2f}, "
         f"AADG {result.aadg:.2f} ({config.deg_norm} DEG); {stored}",

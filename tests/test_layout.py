@@ -75,9 +75,10 @@ def test_no_module_is_over_350_lines():
 
 
 def test_the_cli_parses_and_prints_only():
-    cli = ROOT / "fagl_bench" / "cli.py"
-    assert len(cli.read_text().splitlines()) < MAX_LINES
-    tree = ast.parse(cli.read_text())
-    imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
-    assert not imported & {"torch", "pybullet", "pandas", "numpy", "cv2", "rich"}
+    for name in ("cli.py", "cli_quality.py"):
+        cli = ROOT / "fagl_bench" / name
+        assert len(cli.read_text().splitlines()) < MAX_LINES
+        tree = ast.parse(cli.read_text())
+        imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+        assert not imported & {"torch", "pybullet", "pandas", "numpy", "cv2", "rich"}, name

@@ -1,6 +1,7 @@
 """Runs that survive a kill, and scenes played by several processes (or Ray) with the serial rows."""
 
 import io
+import json
 import multiprocessing
 import os
 import signal
@@ -30,7 +31,7 @@ def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_pat
     config = EvalConfig("random", "scattered", attempts=planned)
     results = tmp_path / "results"
     command = [sys.executable, "-m", "fagl_bench", "run", "--method", "random", "--scenario", "scattered",
-               "--attempts", str(planned), "--results", str(results)]  # fmt: skip
+               "--attempts", str(planned), "--results", str(results), "--save-captures"]  # fmt: skip
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rows_file = results / "runs" / config.run_id / "attempts.parquet"
     deadline = time.monotonic() + 300
@@ -43,12 +44,17 @@ def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_pat
     store = ResultStore.open(results)
     before = len(store.read_rows(config.run_id))
     assert 0 < before < planned and not store.manifest(config.run_id)["complete"], before
-    resumed = run_benchmark(config, results)
+    resumed = run_benchmark(config, results, save_captures=True)
     rows = store.read_rows(config.run_id)
     assert len(rows) == planned and list(rows["attempt"]) == list(range(planned))  # none lost, none repeated
     assert not resumed.skipped and store.manifest(config.run_id)["complete"]
     uninterrupted = evaluate(config)
     assert comparable(rows.to_dict("records")).equals(comparable(uninterrupted))
+    captures = resumed.folder / "captures"  # every kept attempt's frames, the replayed scene's included
+    assert sorted(p.name for p in captures.iterdir()) == [f"{i:04d}" for i in range(planned)]
+    for row in rows.itertuples():
+        record = json.loads((captures / f"{row.attempt:04d}" / "grasp.json").read_text())
+        assert (record["scene_seed"], record["scene_attempt"]) == (row.scene_seed, row.scene_attempt)
 
 
 def test_a_stored_run_with_other_settings_is_refused_not_mixed(tmp_path):
@@ -58,13 +64,18 @@ def test_a_stored_run_with_other_settings_is_refused_not_mixed(tmp_path):
     assert len(ResultStore.open(tmp_path).read_rows(EvalConfig("random", "single").run_id)) == 3
 
 
-def test_two_workers_give_the_serial_rows(tmp_path):
+def test_two_workers_give_the_serial_rows_and_frames(tmp_path):
     config = EvalConfig("random", "scattered", attempts=14)
-    serial = run_benchmark(config, tmp_path / "serial").rows
-    parallel = run_benchmark(config, tmp_path / "parallel", workers=2).rows
-    assert len(parallel) == 14
-    assert comparable(parallel.to_dict("records")).equals(comparable(serial.to_dict("records")))
+    serial = run_benchmark(config, tmp_path / "serial", save_captures=True)
+    parallel = run_benchmark(config, tmp_path / "parallel", workers=2, save_captures=True)
+    assert len(parallel.rows) == 14
+    assert comparable(parallel.rows.to_dict("records")).equals(comparable(serial.rows.to_dict("records")))
     assert not multiprocessing.active_children()  # the scenes left in flight were not played out
+    folders = [sorted(p.name for p in (run.folder / "captures").iterdir()) for run in (serial, parallel)]
+    assert folders[0] == folders[1] == [f"{i:04d}" for i in range(14)]  # numbered as the rows, no scene left
+    for name in folders[0]:  # each attempt's frames are those of its row, whichever worker played it
+        grasps = [(run.folder / "captures" / name / "grasp.json").read_text() for run in (serial, parallel)]
+        assert grasps[0] == grasps[1]
 
 
 def test_ray_tasks_give_the_serial_rows(tmp_path):

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from fagl_bench import __version__, knobs
+from fagl_bench.bench import capture_log
 from fagl_bench.bench.episode import PROTOCOL, Episode
 from fagl_bench.bench.profiles import MethodRun, TrainConfig
 from fagl_bench.config import DEFAULT_WORLD
@@ -160,8 +161,11 @@ class SceneRunner:
     resume at a scene boundary and lets scenes be played by several processes with the same rows.
     """
 
-    def __init__(self, config: EvalConfig, method: Method | None = None, world: World | None = None):
+    def __init__(
+        self, config: EvalConfig, method: Method | None = None, world: World | None = None, captures: Path | None = None
+    ):
         config.validate()
+        self.captures = captures  # where to write each attempt's frames (`run --save-captures`), if anywhere
         self.config = config
         self.scenario = load_scenario(config.scenario)
         self.objects = load_object_set(config.objects, fit_gripper=config.fit_gripper)
@@ -181,13 +185,22 @@ class SceneRunner:
             begin(scene_seed)
         labels = self.config.labels
         rows: list[dict] = []
+        if self.captures:
+            capture_log.begin_scene(self.captures, scene_seed)
         for step in Episode(self.executor, cap).play(lambda obs: self.method.act(obs, explore=False)):
             attempt = replace(step.attempt, scene_seed=scene_seed, scene_attempt=step.index)
+            if self.captures:
+                self._save(step, scene_seed)
             row = attempt_row(self.config, first_index + step.index, attempt, labels.label(attempt), step.decide_s)
             rows.append(row)
             if on_attempt:
                 on_attempt(row)
         return rows
+
+    def _save(self, step, scene_seed: int) -> None:
+        folder = capture_log.staged(self.captures, scene_seed, step.index)
+        workspace, jaws = self.world.config.workspace, self.executor.jaws(step.grasp)
+        capture_log.write_attempt(folder, step.outcome, self.camera.pinhole, workspace, jaws, scene_seed, step.index)
 
     def close(self) -> None:
         if self._own_world:
@@ -201,13 +214,15 @@ def evaluate(
     on_attempt: Callable[[dict], None] | None = None,
     on_scene: Callable[[int, list[dict]], None] | None = None,
     done: list[dict] | None = None,
+    captures: Path | None = None,
 ) -> list[dict]:
     """Run the protocol in this process and return the rows (also passed one by one to `on_attempt`).
 
     `done` holds the rows of scenes an interrupted run finished; those scenes are not played again.
-    `on_scene(seed, rows)` is called after every finished scene with all rows so far.
+    `on_scene(seed, rows)` is called after every finished scene with all rows so far. With
+    `captures`, each attempt's frames are written there (bench/capture_log.py).
     """
-    runner = SceneRunner(config, method, world)
+    runner = SceneRunner(config, method, world, captures)
     rows = list(done or [])
     finished = {int(r["scene_seed"]) for r in rows}
     try:

@@ -20,7 +20,9 @@ from fagl_bench.bench.workers import check_workers, connect_ray, discard, in_ord
 _RUNNER: SceneRunner | None = None
 
 
-def _build_runner(eval_config: EvalConfig, results: str | None, threads: int, device: str = "cpu") -> SceneRunner:
+def _build_runner(
+    eval_config: EvalConfig, results: str | None, threads: int, device: str = "cpu", captures: Path | None = None
+) -> SceneRunner:
     import torch
 
     torch.set_num_threads(threads)
@@ -29,12 +31,12 @@ def _build_runner(eval_config: EvalConfig, results: str | None, threads: int, de
         from fagl_bench.bench.train import load_trained
 
         method = load_trained(Path(results), eval_config.train_config(), device)
-    return SceneRunner(eval_config, method)
+    return SceneRunner(eval_config, method, captures=captures)
 
 
-def _init_worker(config: EvalConfig, results: str | None, threads: int, device: str) -> None:
+def _init_worker(config: EvalConfig, results: str | None, threads: int, device: str, captures: Path | None) -> None:
     global _RUNNER
-    _RUNNER = _build_runner(config, results, threads, device)
+    _RUNNER = _build_runner(config, results, threads, device, captures)
 
 
 def _play(scene_seed: int, cap: int) -> tuple[int, list[dict]]:
@@ -50,8 +52,10 @@ def evaluate_parallel(
     on_scene: Callable[[int, list[dict]], None] | None = None,
     done: list[dict] | None = None,
     device: str = "cpu",
+    captures: Path | None = None,
 ) -> list[dict]:
-    """The protocol's rows, with scenes played by `workers` processes (or Ray actors)."""
+    """The protocol's rows, with scenes played by `workers` processes (or Ray actors), each
+    writing its attempts' frames to `captures` if given."""
     config.validate()
     check_workers(workers)
     rows = list(done or [])
@@ -62,7 +66,7 @@ def evaluate_parallel(
     threads = max(1, (os.cpu_count() or 1) // workers)
     play = _ray_scenes if ray_address else _local_scenes
     empty_scenes = 0
-    scenes = play(config, str(results), seeds, config.attempts, workers, threads, ray_address, device)
+    scenes = play(config, str(results), seeds, config.attempts, workers, threads, ray_address, device, captures)
     try:
         for scene_seed, scene in scenes:
             if len(rows) >= config.attempts:
@@ -81,9 +85,17 @@ def evaluate_parallel(
 
 
 def _local_scenes(
-    config: EvalConfig, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, _address, device: str
+    config: EvalConfig,
+    results: str,
+    seeds: Iterator[int],
+    cap: int,
+    workers: int,
+    threads: int,
+    _address,
+    device: str,
+    captures: Path | None,
 ) -> Iterator[tuple[int, list[dict]]]:
-    pool = spawn_pool(workers, _init_worker, (config, results, threads, device))
+    pool = spawn_pool(workers, _init_worker, (config, results, threads, device, captures))
     # two scenes per worker in flight, so no worker idles while the oldest scene finishes
     scenes = in_order(lambda _i: pool.submit(_play, next(seeds), cap), 2 * workers, 2 * workers)
     try:
@@ -94,15 +106,22 @@ def _local_scenes(
 
 
 def _ray_scenes(
-    config: EvalConfig, results: str, seeds: Iterator[int], cap: int, workers: int, threads: int, address: str,
+    config: EvalConfig,
+    results: str,
+    seeds: Iterator[int],
+    cap: int,
+    workers: int,
+    threads: int,
+    address: str,
     device: str,
+    captures: Path | None,
 ) -> Iterator[tuple[int, list[dict]]]:
     ray = connect_ray(address)
 
     @ray.remote(num_cpus=1, num_gpus=1 / workers if device == "cuda" else 0)  # the actors share a GPU
     class SceneWorker:
         def __init__(self, config: EvalConfig, results: str, threads: int):
-            self.runner = _build_runner(config, results, threads, device)
+            self.runner = _build_runner(config, results, threads, device, captures)
 
         def play(self, scene_seed: int, cap: int) -> tuple[int, list[dict]]:
             return scene_seed, self.runner.play(scene_seed, cap)

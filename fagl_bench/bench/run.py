@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench import __version__
+from fagl_bench.bench import capture_log
 from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
 from fagl_bench.bench.store import ResultStore
 from fagl_bench.bench.workers import check_workers, connect_ray
@@ -57,6 +59,7 @@ def run_benchmark(
     ray_address: str | None = None,
     wait: bool = False,
     device: str = "cpu",
+    save_captures: bool = False,
 ) -> RunResult:
     """Evaluate (training a learned method first if it has no checkpoint) and store the rows.
 
@@ -64,16 +67,18 @@ def run_benchmark(
     one resumes after the last scene it finished, so it ends with exactly the planned attempts,
     none repeated and none lost. A stored run of the same id with other settings is refused, and
     so is a run another process is writing (unless `wait`: then this one waits for it). A learned
-    method's networks run on `device` (an execution setting: it is not part of the run).
+    method's networks run on `device` (an execution setting: it is not part of the run). With
+    `save_captures`, every attempt made writes its two frames under the run (bench/capture_log.py).
     """
     check_run(config, results, workers, ray_address)
     device = resolve_device(device)
     store = ResultStore.open(results)
     with store.lock(config.run_id, wait):
-        return _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait)
+        options = (on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures)
+        return _run_locked(config, store, force, *options)
 
 
-def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait) -> RunResult:
+def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures):
     results, run_id = store.root, config.run_id
     previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
@@ -108,8 +113,13 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
     store.write_rows(run_id, done)
     store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device))
     rows: list[dict] = list(done)
+    captures = store.run_dir(run_id) / capture_log.FOLDER if save_captures else None
+    if captures and not done:  # a run played from its first scene: no frame of an earlier one is kept
+        shutil.rmtree(captures, ignore_errors=True)
 
     def keep(row: dict) -> None:
+        if captures:
+            capture_log.keep(captures, row)
         rows.append(row)
         store.write_rows(run_id, rows)  # atomically, after every attempt
         if on_attempt:
@@ -121,11 +131,13 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
         store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, device))
 
     if workers == 1 and not ray_address:
-        evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done)
+        evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done, captures=captures)
     else:
         from fagl_bench.bench.pool import evaluate_parallel
 
-        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device)
+        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device, captures)
+    if captures:
+        capture_log.finish(captures)
     wall = time.perf_counter() - start
     store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, device))
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
