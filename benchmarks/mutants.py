@@ -57,6 +57,15 @@ MUTANTS = (
            "return SCENARIOS[scene_index % len(SCENARIOS)]", "return SCENARIOS[scene_index % 2]"),
     Mutant("a missed re-grasp keeps the part", "fagl_bench/sim/rss.py", "        world.remove_part(target)\n",
            "        world.remove_part(target) if ok else None\n"),
+    Mutant("VGL trains its executed angle twice", "baselines/vgl.py",
+           "symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS", "symmetric = k"),
+    Mutant("AIN turns the scene the wrong way", "baselines/ain.py", "turned = rotate(padded, -phi)",
+           "turned = rotate(padded, phi)"),
+    Mutant("captures read as BGR", "fagl_bench/captures.py", "cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2RGB)",
+           "image[..., :3]"),
+    Mutant("depth.png read at 0.1 mm always", "fagl_bench/captures.py",
+           "* np.float32(scale)", "* np.float32(1e-4)"),
+    Mutant("a capture's floor ignored", "fagl_bench/captures.py", "        pose[2, 3] -= floor\n", "        pass\n"),
 )  # fmt: skip
 
 

@@ -80,13 +80,17 @@ def test_vgl_scores_16_rotations_and_trains_the_executed_and_symmetric_rotation(
     idx = method.replay_indices()
     newest = 3
     assert idx[0] == newest and all(method.replay.reward[i] == 0.0 for i in idx[1:])  # the opposite label
+    fed = []  # the angles each update's forward pass is given
+    forward = method._forward
+    method._forward = lambda color, depth, phi: fed.append(phi.cpu().numpy()) or forward(color, depth, phi)
     before = method.affordance(obs)
+    fed.clear()
     for _ in range(3):
         stats = method.update()
-    after = method.affordance(obs)
-    assert np.isfinite(stats["loss"])
-    change = np.abs(after - before)[:, 40:80, 130:170].mean(axis=(1, 2))
-    assert change[3] > 0 and change[11] > 0  # executed rotation and its symmetric one were trained
+    assert np.isfinite(stats["loss"]) and len(fed) == 3
+    n = len(idx)  # every sample was executed at rotation 3 (67.5 deg); its symmetric one is 11 (247.5 deg)
+    assert all(np.allclose(phi[:n], math.radians(67.5)) and np.allclose(phi[n:], math.radians(247.5)) for phi in fed)
+    assert np.abs(method.affordance(obs) - before)[[3, 11], 40:80, 130:170].mean() > 0
 
 
 # --- AIN -------------------------------------------------------------------------------------
@@ -116,6 +120,10 @@ def test_ain_targets_are_the_turned_grasp_line_and_the_background():
     assert (target[0] == GRASPABLE).sum() == 9 and not (target[0] == UNGRASPABLE).any()
     assert (target[0] == BACKGROUND).float().mean() > 0.9  # the tray and the padding
     assert (target[0] == IGNORE).sum() > 1000  # the part's other pixels carry no label
+    part = images[0].mean(dim=0) > 0.4  # the 40 x 40 square (gray 160), turned with the scene
+    assert images[0, :, r, c].min() > 0.6 and abs(int(part.sum()) - 1600) < 160
+    rows, cols = torch.nonzero(part, as_tuple=True)
+    assert abs(float(rows.float().mean()) - r) <= 1.5 and abs(float(cols.float().mean()) - c) <= 1.5
 
 
 def test_ain_scores_16_turned_images_as_probabilities():

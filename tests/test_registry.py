@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.profiles import EPSILON_DECAY, TrainConfig
 from fagl_bench.bench.run import run_benchmark
+from fagl_bench.bench.store import ResultStore
 from fagl_bench.bench.train import checkpoint_dir, load_trained
 from fagl_bench.cli import app
 from fagl_bench.learning.agent import AffordanceAgent
@@ -86,7 +87,8 @@ def test_a_method_registered_in_one_line_trains_evaluates_and_is_listed(register
     assert trained.config.epsilon_decay == EPSILON_DECAY["smoke"]  # its entry says it explores on schedule
     assert TrainConfig("tallest", "quick").build().config.epsilon_decay == EPSILON_DECAY["quick"] != 0.9998
     assert trained.grasps_seen == train_config.budget and np.abs(trained.value).sum() > 0
-    assert rows["g"].mean() == result.gsr
+    stored = ResultStore.open(tmp_path).read_rows(result.run_id)  # what `table` will read is what ran
+    assert list(stored["g"]) == list(rows["g"]) and list(stored["adg"]) == list(rows["adg"])
     listed = CliRunner().invoke(app, ["methods"], env={"COLUMNS": "200"})
     assert "tallest" in listed.output and listed.exit_code == 0
 
