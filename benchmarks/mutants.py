@@ -66,6 +66,11 @@ MUTANTS = (
     Mutant("depth.png read at 0.1 mm always", "fagl_bench/captures.py",
            "* np.float32(scale)", "* np.float32(1e-4)"),
     Mutant("a capture's floor ignored", "fagl_bench/captures.py", "        pose[2, 3] -= floor\n", "        pass\n"),
+    Mutant("dex's scale drawn for every frame", "fagl_bench/sim/noise.py",
+           "np.random.default_rng([NOISE_STREAM, scene_seed]).gamma", "rng.gamma"),
+    Mutant("kinect's shadow on the wrong side", "fagl_bench/sim/noise.py",
+           "shadow[:, :-s] |= disparity[:, s:] - disparity[:, :-s] >= s",
+           "shadow[:, s:] |= disparity[:, :-s] - disparity[:, s:] >= s"),
 )  # fmt: skip
 
 

@@ -10,8 +10,8 @@ from typing import Annotated, Optional
 
 import typer
 
+from fagl_bench import cli_inspect
 from fagl_bench import options as opt
-from fagl_bench.cli_quality import quality
 from fagl_bench.messages import one_line_errors
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.render import err_console
@@ -33,47 +33,6 @@ def command(function: Callable) -> Callable:
 @app.callback()
 def main(version: opt.VersionOption = False) -> None:
     """fagl-bench: FAGL and its peers in a PyBullet world of metal workpieces."""
-
-
-@command
-def objects(
-    objects: opt.ObjectSetOption = "seen",
-    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON list instead of a table.")] = False,
-    fit_gripper: opt.FitOption = False,
-) -> None:
-    """List the kinds of an object set with their size and mass."""
-    from fagl_bench.render import print_objects
-    from fagl_bench.sim.objects import load_object_set
-
-    print_objects(load_object_set(objects, fit_gripper=fit_gripper), as_json)
-
-
-@command
-def scenes(
-    scenario: opt.ScenarioOption = "cluttered",
-    objects: opt.ObjectsOption = "seen",
-    seed: Annotated[int, typer.Option(help="Scene seed; the committed evaluation scenes use seeds from 1000000.")] = 0,
-    out: Annotated[Path, typer.Option(help="Folder for color.png, depth.png and scene.json.")] = Path("results/scenes"),
-    fit_gripper: opt.FitOption = False,
-    preview: Annotated[bool, typer.Option(help="Draw the color heightmap in a color terminal.")] = True,
-) -> None:
-    """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
-    from fagl_bench.bench.snapshot import snapshot_scene
-    from fagl_bench.render import print_scene
-
-    print_scene(snapshot_scene(scenario, objects, seed, out, fit_gripper=fit_gripper), seed, preview)
-
-
-@command
-def methods(
-    config: opt.ConfigOption = None,
-) -> None:
-    """List the registered methods (plugins included, with the distribution each comes from): what
-    they see and what their samples are labelled with."""
-    from fagl_bench import registry
-    from fagl_bench.render import print_methods
-
-    print_methods(registry.methods().values(), None if config is None else registry.method_spec(config))
 
 
 @command
@@ -102,6 +61,8 @@ def run(
     wait: opt.WaitOption = False,
     device: opt.DeviceOption = "auto",
     save_captures: opt.SaveCapturesOption = False,
+    camera_noise: opt.CameraNoiseOption = "none",
+    train_noise: opt.TrainNoiseOption = "none",
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
@@ -112,7 +73,7 @@ def run(
 
     fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
-    options["success"] = success
+    options.update(success=success, camera_noise=camera_noise, train_noise=train_noise)
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
         _run(config, results, force, workers, ray, wait, device, save_captures)
 
@@ -196,6 +157,8 @@ def ablate(
     results: opt.ResultsOption = Path("results"),
     workers: opt.WorkersOption = 1,
     success: opt.SuccessOption = "strict",
+    camera_noise: opt.CameraNoiseOption = "none",
+    train_noise: opt.TrainNoiseOption = "none",
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C;
@@ -207,7 +170,7 @@ def ablate(
     from fagl_bench.bench.tables import ablation_label
     from fagl_bench.render import print_effects, summary_table
 
-    options = dict(profile=profile, net=net, success=success)
+    options = dict(profile=profile, net=net, success=success, camera_noise=camera_noise, train_noise=train_noise)
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
     summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
@@ -236,6 +199,8 @@ def reproduce(
     success: opt.SuccessOption = "strict",
     objects: opt.HeldOutOption = [],  # noqa: B006
     fit_gripper: opt.FitOption = False,
+    camera_noise: opt.CameraNoiseOption = "none",
+    train_noise: opt.TrainNoiseOption = "none",
     ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
 ) -> None:
@@ -250,7 +215,7 @@ def reproduce(
     fields = door.overrides(sets)
     jobs = study.plan(
         profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields, success,
-        tuple(objects), fit_gripper,
+        tuple(objects), fit_gripper, camera_noise, train_noise,
     )  # fmt: skip
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
@@ -259,7 +224,9 @@ def reproduce(
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
     wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
     labels = {job.config.label for job in jobs}
-    folder = outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success, tuple(objects))
+    noise = dict(train_noise=train_noise, camera_noise=camera_noise)
+    held_out = tuple(objects)
+    folder = outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success, held_out, **noise)
     print_study(wall, folder)
 
 
@@ -305,6 +272,7 @@ def train(
     results: opt.ResultsOption = Path("results"),
     checkpoint_every: Annotated[int, typer.Option(help="Save a checkpoint every N grasps.")] = 25,
     success: opt.SuccessOption = "strict",
+    camera_noise: opt.CameraNoiseOption = "none",
     force: Annotated[bool, typer.Option(help="Train again from scratch, even if this run is trained.")] = False,
     workers: opt.TrainWorkersOption = 1,
     wait: opt.WaitOption = False,
@@ -317,7 +285,8 @@ def train(
 
     fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
     options = dict(stage=stage, grasps=grasps, net=net, seed=seed, checkpoint_every=checkpoint_every, explore=explore)
-    config = door.training(method, fields, profile=profile, success=success, **options)  # validated before the bar
+    options.update(profile=profile, success=success, camera_noise=camera_noise)
+    config = door.training(method, fields, **options)  # validated before the bar
     try:
         with train_progress(config) as advance:
             options = dict(on_grasp=advance, workers=workers, wait=wait, device=device, force=force)
@@ -328,18 +297,5 @@ def train(
         raise typer.Exit(code=130) from None
 
 
-@command
-def latency(
-    method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
-    net: opt.NetOption = "lite",
-    calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
-    device: opt.DeviceOption = "auto",
-) -> None:
-    """Median and p90 milliseconds per decision (observation in, grasp out)."""
-    from fagl_bench.bench.latency import measure_latency
-    from fagl_bench.render import print_latency
-
-    print_latency(method, measure_latency(method, net=net, calls=calls, device=device))
-
-
-command(quality)
+for inspect in (cli_inspect.objects, cli_inspect.scenes, cli_inspect.methods, cli_inspect.latency, cli_inspect.quality):
+    command(inspect)

@@ -16,6 +16,7 @@ from fagl_bench.methods import N_ANGLES
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.sim.camera import Camera
+from fagl_bench.sim.noise import check_noise
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import SUCCESS_RULES, RestorativeExecutor, RssConfig
 from fagl_bench.sim.scenes import generate_scene, load_scenario
@@ -44,7 +45,9 @@ class RestorativeGraspEnv(gym.Env):
     (the evaluation protocol's episode, `fagl_bench.bench.episode`). Each episode is a fresh scene
     drawn from training seeds (below the test seeds) by ``self.np_random``.
 
-    ``success`` is the success rule that sets g (``strict`` or ``paper``, as ``--success``).
+    ``success`` is the success rule that sets g (``strict`` or ``paper``, as ``--success``);
+    ``camera_noise`` the depth noise of the camera (``none``, ``norm``, ``trans``, ``dex`` or
+    ``kinect``, as ``--camera-noise``), drawn from the episode's scene seed.
 
     ## Info
     ``g``, ``outcome``, DEG under every normalization (``deg_union``, ..., ``deg_local_tol``),
@@ -64,6 +67,7 @@ class RestorativeGraspEnv(gym.Env):
         deg_norm: str = DEFAULT_DEG_NORM,
         render_mode: str | None = None,
         success: str = "strict",
+        camera_noise: str = "none",
     ):
         if success not in SUCCESS_RULES:
             raise FaglError(f"unknown success rule '{success}': choose {' or '.join(SUCCESS_RULES)}")
@@ -80,7 +84,8 @@ class RestorativeGraspEnv(gym.Env):
         self.action_space = spaces.MultiDiscrete([n, n, N_ANGLES])
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(DEFAULT_WORLD.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera, config=RssConfig(success=success))
+        rss = RssConfig(success=success)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=rss, noise=check_noise(camera_noise))
         self.labels = FeedbackConfig(delta=delta, deg_norm=deg_norm)
         self._episode: Episode | None = None
 
@@ -92,7 +97,7 @@ class RestorativeGraspEnv(gym.Env):
         super().reset(seed=seed)
         scene_seed = int(self.np_random.integers(0, TEST_SEED_BASE))  # training seeds only
         generate_scene(self.world, self.camera, self.scenario, self.objects, scene_seed)
-        self._episode = Episode(self.executor, protocol=PROTOCOL)
+        self._episode = Episode(self.executor, protocol=PROTOCOL, scene_seed=scene_seed)
         return self._obs(), {"scene_seed": scene_seed}
 
     def step(self, action):

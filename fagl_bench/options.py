@@ -125,3 +125,10 @@ SaveCapturesOption = Annotated[
         help="Write each attempt's before and after frames and grasp.json under the run (captures/<attempt>/).",
     ),
 ]
+NOISE_HELP = "none, norm, trans, dex or kinect (docs/design.md 7.25)"
+CameraNoiseOption = Annotated[
+    str, typer.Option("--camera-noise", help=f"Depth noise of the camera the frames come from: {NOISE_HELP}.")
+]
+TrainNoiseOption = Annotated[
+    str, typer.Option("--train-noise", help=f"Learned methods: the camera noise they trained through: {NOISE_HELP}.")
+]

@@ -75,7 +75,7 @@ def test_no_module_is_over_350_lines():
 
 
 def test_the_cli_parses_and_prints_only():
-    for name in ("cli.py", "cli_quality.py"):
+    for name in ("cli.py", "cli_inspect.py"):
         cli = ROOT / "fagl_bench" / name
         assert len(cli.read_text().splitlines()) < MAX_LINES
         tree = ast.parse(cli.read_text())

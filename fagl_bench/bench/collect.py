@@ -39,20 +39,15 @@ class SceneCollector:
         self.config = config
         self.world = World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss, noise=config.camera_noise)
         self.method = config.build()
         self.labeller = AnalyticLabeller(self.world, self.method.context.gripper)
 
     def play(self, objects: str, scenario: str, index: int, cap: int) -> list[dict]:
         """Up to `cap` grasps of training scene `index`: each the attempt's outcome and the sample."""
         world, executor, method = self.world, self.executor, self.method
-        generate_scene(
-            world,
-            self.camera,
-            load_scenario(scenario),
-            load_object_set(objects),
-            training_scene_seed(self.config.seed, index),
-        )
+        scene_seed = training_scene_seed(self.config.seed, index)
+        generate_scene(world, self.camera, load_scenario(scenario), load_object_set(objects), scene_seed)
         rng = np.random.default_rng([self.config.seed, index, 0xC011EC7])
         samples, grasps = [], []
 
@@ -60,7 +55,7 @@ class SceneCollector:
             samples.append(method.labelled_sample(obs, self.labeller, rng))
             return method.training_grasp(obs, rng)
 
-        for step in Episode(executor, cap).play(choose):
+        for step in Episode(executor, cap, scene_seed=scene_seed).play(choose):
             attempt = step.attempt
             grasps.append(
                 {

@@ -57,9 +57,15 @@ class Episode:
     """A scene played under the protocol: `play(choose)` yields a `Step` per executed grasp;
     `step(grasp)` executes one grasp for callers that choose from outside (the Gymnasium env)."""
 
-    def __init__(self, executor: RestorativeExecutor, cap: int | None = None, protocol: Protocol = PROTOCOL):
+    def __init__(
+        self,
+        executor: RestorativeExecutor,
+        cap: int | None = None,
+        protocol: Protocol = PROTOCOL,
+        scene_seed: int | None = None,
+    ):
         self.executor, self.cap, self.protocol = executor, cap, protocol
-        executor.attach()
+        executor.attach(scene_seed)  # a noisy camera draws from the scene's seed
         self._maps: Heightmaps = executor.observe()
         self._last: Outcome | None = None  # the last grasp's outcome, whose next view is not taken yet
         self.attempts = 0

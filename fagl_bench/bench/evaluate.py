@@ -27,6 +27,7 @@ from fagl_bench.methods import Method, MethodSpec
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
 from fagl_bench.sim.camera import Camera
+from fagl_bench.sim.noise import check_noise
 from fagl_bench.sim.objects import BUILTIN_SETS, load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate, load_scenario
@@ -55,6 +56,8 @@ class EvalConfig(MethodRun):
     explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
     overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
     success: str = "strict"  # the success rule of the rows, and of the training they evaluate
+    camera_noise: str = "none"  # the depth noise of the camera the rows are measured through
+    train_noise: str = "none"  # learned methods: the camera noise of the training evaluated
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -71,7 +74,20 @@ class EvalConfig(MethodRun):
             raise FaglError(f"--seed must not be negative, got {self.seed}")
         if self.deg_norm not in DEG_NORMS:
             raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
+        check_noise(self.train_noise)
+        if self.train_noise != "none" and not self.learned:
+            raise FaglError(f"'{self.method}' does not learn: --train-noise names a learned method's training")
         self.check_method()
+
+    @property
+    def trained_noise(self) -> str:
+        return self.train_noise
+
+    @property
+    def label(self) -> str:
+        """The method as tables name it, and `@` the camera noise of the evaluation (if any)."""
+        camera = "" if self.camera_noise == "none" else f"@{self.camera_noise}"
+        return f"{super().label}{camera}"
 
     @property
     def run_id(self) -> str:
@@ -87,7 +103,7 @@ class EvalConfig(MethodRun):
         c = self
         return TrainConfig(
             c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides,
-            success=c.success, spec=c.spec,
+            success=c.success, camera_noise=c.train_noise, spec=c.spec,
         )  # fmt: skip
 
 
@@ -172,7 +188,7 @@ class SceneRunner:
         self._own_world = world is None
         self.world = world or World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
-        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss)
+        self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss, noise=config.camera_noise)
         self.method = method or config.spec.make(config.seed, world=self.world)
 
     def play(
@@ -187,7 +203,8 @@ class SceneRunner:
         rows: list[dict] = []
         if self.captures:
             capture_log.begin_scene(self.captures, scene_seed)
-        for step in Episode(self.executor, cap).play(lambda obs: self.method.act(obs, explore=False)):
+        episode = Episode(self.executor, cap, scene_seed=scene_seed)
+        for step in episode.play(lambda obs: self.method.act(obs, explore=False)):
             attempt = replace(step.attempt, scene_seed=scene_seed, scene_attempt=step.index)
             if self.captures:
                 self._save(step, scene_seed)

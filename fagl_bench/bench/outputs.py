@@ -13,17 +13,23 @@ import pandas as pd
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.errors import FaglError
+from fagl_bench.sim.noise import NOISE_MODELS
 from fagl_bench.sim.rss import SUCCESS_RULES
 
 
-def study_folder(results: Path, profile: str, success: str = "strict") -> Path:
-    """results/studies/<profile>/, or <profile>-<rule>/ under a success rule other than strict."""
-    return Path(results) / "studies" / (profile if success == "strict" else f"{profile}-{success}")
+def study_folder(results: Path, profile: str, success: str = "strict", train_noise="none", camera_noise="none") -> Path:
+    """results/studies/<profile>/; -<noise> after the profile for trainings through a noisy
+    camera, @<noise> for evaluations through one, -<rule> under a success rule other than strict."""
+    trained = "" if train_noise == "none" else f"-{train_noise}"
+    camera = "" if camera_noise == "none" else f"@{camera_noise}"
+    rule = "" if success == "strict" else f"-{success}"
+    return Path(results) / "studies" / f"{profile}{trained}{camera}{rule}"
 
 
 def write_outputs(
     results: Path, profile: str, net: str, seeds: int, explore: str = "parts", sets: dict | None = None,
     labels: set[str] | None = None, success: str = "strict", objects: tuple[str, ...] = (),
+    train_noise: str = "none", camera_noise: str = "none",
 ) -> Path:  # fmt: skip
     """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
     figures into the study's folder (`study_folder`), from the rows of the study's `labels`
@@ -43,8 +49,9 @@ def write_outputs(
         to_markdown,
     )
 
-    folder = study_folder(results, profile, success)
+    folder = study_folder(results, profile, success, train_noise, camera_noise)
     folder.mkdir(parents=True, exist_ok=True)
+    how = dict(success=success, camera_noise=camera_noise, train_noise=train_noise)
     rows = ResultStore.open(results).all_rows()
     rule = rows["success_rule"].fillna("strict") if "success_rule" in rows else "strict"  # older rows: strict
     rows = rows[
@@ -56,11 +63,9 @@ def write_outputs(
     if labels is not None:
         rows = rows[rows["label"].isin(labels)]
     try:  # FAGL as this study trains it (a study without FAGL may set fields FAGL lacks)
-        template = EvalConfig(
-            "fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {}, success=success
-        )
+        template = EvalConfig("fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how)
     except FaglError:
-        template = EvalConfig("fagl", "single", profile=profile, net=net, success=success)
+        template = EvalConfig("fagl", "single", profile=profile, net=net, **how)
     components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
@@ -96,7 +101,7 @@ def write_outputs(
     except FaglError:
         best = None
     logs = training_logs(results, f"*__{profile}__{net}__*")
-    logs = {run: log for run, log in logs.items() if rule_of(run) == success}
+    logs = {run: log for run, log in logs.items() if rule_of(run) == success and noise_of_run(run) == train_noise}
     figures.learning_curves(logs, folder)
     summary = {"profile": profile, "net": net, "seeds": seeds, "deg_tracks_truth_best": best}
     if success != "strict":  # a strict study's summary reads as it always has
@@ -108,6 +113,11 @@ def write_outputs(
 def rule_of(run_id: str) -> str:
     """The success rule a training's run id names ('strict' when it names none)."""
     return next((rule for rule in SUCCESS_RULES if f"__{rule}__seed" in run_id), "strict")
+
+
+def noise_of_run(run_id: str) -> str:
+    """The camera noise a training's run id names ('none' when it names none)."""
+    return next((model for model in NOISE_MODELS[1:] if f"__{model}__" in run_id), "none")
 
 
 def training_logs(results: Path, runs: str = "*") -> dict[str, pd.DataFrame]:

@@ -74,7 +74,8 @@ def grasp_figure(config: EvalConfig, scene: int, results: Path, out: Path) -> Pa
         seed = seeds[scene]
         load_or_generate(runner.world, runner.camera, runner.scenario, runner.objects, seed)
         runner.method.begin_scene(seed)
-        step = next(Episode(runner.executor, cap=1).play(lambda obs: runner.method.act(obs, explore=False)))
+        episode = Episode(runner.executor, cap=1, scene_seed=seed)
+        step = next(episode.play(lambda obs: runner.method.act(obs, explore=False)))
         title = f"{config.label} on {config.scenario} / {object_set_name(config.objects)}, scene {seed}"
         path = out / f"fig5_{config.label}_{config.scenario}_{seed}.png"
         label = config.labels.label(step.attempt)

@@ -16,6 +16,7 @@ from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import NETS, MethodSpec
 from fagl_bench.registry import method_spec
+from fagl_bench.sim.noise import check_noise
 from fagl_bench.sim.rss import SUCCESS_RULES, RssConfig
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -101,6 +102,7 @@ class MethodRun:
     explore: str
     overrides: knobs.Overrides
     success: str
+    camera_noise: str  # the depth noise of the camera this run's frames come from (sim/noise.py)
     spec: MethodSpec | None
 
     def __post_init__(self) -> None:
@@ -137,18 +139,29 @@ class MethodRun:
         return "" if self.success == "strict" else f"{sep}{self.success}"
 
     @property
+    def trained_noise(self) -> str:
+        """The camera noise a learned method's samples were seen through (a training's own)."""
+        return self.camera_noise
+
+    def noise(self, sep: str) -> str:
+        """'' for a method trained with a perfect camera (the default); else its noise after `sep`."""
+        return "" if not self.learned or self.trained_noise == "none" else f"{sep}{self.trained_noise}"
+
+    @property
     def rss(self) -> RssConfig:
         """How the restorative manipulation scores its grasps for this run (its success rule)."""
         return RssConfig(success=self.success)
 
     @property
     def label(self) -> str:
-        """The method as it appears in tables: learned ones carry their net, profile, delta and
-        the fields set; any method its success rule when that is not strict."""
+        """The method as it appears in tables: learned ones carry their net, profile, delta, the
+        fields set and the camera noise they trained under; any method its success rule when
+        that is not strict."""
         if not self.learned:
             return f"{self.method}{self.rule('-')}"
         workspace = "-workspace" if self.explore == "workspace" else ""  # the default, parts, is unmarked
-        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{self.suffix('-')}{self.rule('-')}"
+        trained = f"{self.suffix('-')}{self.noise('-')}{self.rule('-')}"
+        return f"{self.method}-{self.net}-{self.profile}-d{self.delta:g}{workspace}{trained}"
 
     def validate(self) -> None:
         """Refuse bad settings (a FaglError naming the option); a config is immutable, so it is
@@ -166,6 +179,7 @@ class MethodRun:
 
     def check_method(self) -> None:
         check_success(self.success)
+        check_noise(self.camera_noise)
         check_net(self.net)
         check_explore(self.explore, self.spec if self.learned else None)
         if self.learned:
@@ -184,6 +198,7 @@ class TrainConfig(MethodRun):
     explore: str = "parts"
     overrides: knobs.Overrides = ()  # the method's config fields set away from their defaults
     success: str = "strict"  # the success rule that labels its samples (sim/rss.py)
+    camera_noise: str = "none"  # the depth noise of the camera it trains through (sim/noise.py)
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def check(self) -> None:
@@ -219,7 +234,7 @@ class TrainConfig(MethodRun):
         grasps = f"_{self.grasps}" if self.grasps else ""
         explore = f"__{self.explore}" if self.spec.explores else ""
         budget = f"{self.profile}{stage}{grasps}"
-        fields = f"{self.suffix('__')}{self.rule('__')}"
+        fields = f"{self.suffix('__')}{self.noise('__')}{self.rule('__')}"
         return f"{self.method}__{budget}__{self.net}__delta{self.delta:g}{explore}{fields}__seed{self.seed}"
 
     def build(self, world=None, device: str = "cpu"):

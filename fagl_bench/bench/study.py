@@ -30,6 +30,7 @@ from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
 from fagl_bench.methods import MethodSpec
+from fagl_bench.sim.noise import check_noise
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -81,15 +82,20 @@ def plan(
     success: str = "strict",
     objects: tuple[str, ...] = (),
     fit_gripper: bool = False,
+    camera_noise: str = "none",
+    train_noise: str = "none",
 ) -> list[Job]:
     """Every job of the study (of `methods` only, if given: MethodSpecs resolved at the door,
     plugins included; default the built-in ones; without FAGL's ablations if `ablations`
     is off), in the order they run, with `sets` (config fields) applied to every learned method
     and `success` the success rule of every training and evaluation; `objects` are user sets
     (folders) evaluated as a third object set beside seen and unseen (`fit_gripper`: scaled to the
-    jaws). Bad settings (and a results folder that is not ours) are refused first."""
+    jaws). Every evaluation's frames carry `camera_noise`, every training's `train_noise`. Bad
+    settings (and a results folder that is not ours) are refused first."""
     check_profile(profile)
     check_success(success)
+    check_noise(camera_noise)
+    check_noise(train_noise)
     check_net(net)
     check_workers(workers)
     check_explore(explore)
@@ -112,13 +118,15 @@ def plan(
             where = explore if spec.explores else "parts"
             for variant in variants(spec) if ablations else [{}]:
                 options = dict(profile=profile, net=net, explore=where, success=success, spec=spec)
+                trained = train_noise if spec.learned else "none"
                 if spec.learned:
                     options["overrides"] = {**(sets or {}), **variant}
-                    jobs.append(Job("train", TrainConfig(spec.name, seed=seed, **options)))
+                    jobs.append(Job("train", TrainConfig(spec.name, seed=seed, camera_noise=trained, **options)))
+                options.update(camera_noise=camera_noise, train_noise=trained, fit_gripper=fit_gripper)
                 for held_out in (*OBJECT_SETS, *objects) if variant == {} else ("seen",):
-                    fit = fit_gripper and held_out not in OBJECT_SETS
+                    options["fit_gripper"] = fit_gripper and held_out not in OBJECT_SETS
                     for scenario in SCENARIOS:
-                        config = EvalConfig(spec.name, scenario, held_out, attempts, seed, fit_gripper=fit, **options)
+                        config = EvalConfig(spec.name, scenario, held_out, attempts, seed, **options)
                         jobs.append(Job("evaluate", config))
     return jobs
 

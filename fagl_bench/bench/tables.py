@@ -19,6 +19,7 @@ from fagl_bench.bench.store import ResultStore
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
 from fagl_bench.norms import DEFAULT_DEG_NORM
+from fagl_bench.sim.noise import NOISE_MODELS
 from fagl_bench.sim.scenes import SCENARIOS
 from fagl_bench.types import OUTCOMES
 
@@ -103,7 +104,7 @@ def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
 
 def method_rank(label: str) -> int:
     """Position of a method (or a learned method's label, 'fagl-lite-quick-d1') in the paper's order."""
-    name = label.split("-")[0]
+    name = label.split("-")[0].split("@")[0]
     return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)
 
 
@@ -115,10 +116,26 @@ def paper_label(label: str) -> str | None:
         return None
     if "set" in parts or any("=" in p for p in parts):  # config fields set with --set (docs/design.md 7.21)
         return None
+    if "@" in label or set(parts) & set(NOISE_MODELS):  # a camera with noise, in training or evaluation (7.25)
+        return None
     tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]
     if tolerance and tolerance[0] != "d1":
         return None
     return parts[0]
+
+
+def noise_of(label: str) -> tuple[str, str]:
+    """The camera noise a label names: (its training's, its evaluation's), '' for none (7.25)."""
+    base, _, camera = label.split(" (")[0].partition("@")
+    return next((p for p in base.split("-")[1:] if p in NOISE_MODELS), ""), camera
+
+
+def without_noise(label: str) -> str:
+    """The label with its camera noise taken out: 'ain-lite-quick-d1-dex@dex' -> 'ain-lite-quick-d1'."""
+    label, _, norm = label.partition(" (")
+    base = label.partition("@")[0]
+    clean = "-".join(p for i, p in enumerate(base.split("-")) if i == 0 or p not in NOISE_MODELS)
+    return clean + (f" ({norm}" if norm else "")
 
 
 def ablation_label(label: str) -> str:

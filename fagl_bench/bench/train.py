@@ -167,7 +167,7 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
     done, scene_counter = position["grasps_done"], position["scene_counter"]
     with World(DEFAULT_WORLD) as world:
         camera = Camera(world.config.camera)
-        executor = RestorativeExecutor(world, camera, config=config.rss)
+        executor = RestorativeExecutor(world, camera, config=config.rss, noise=config.camera_noise)
         offset = 0
         for stage_index, stage in enumerate(config.stages):
             stage_end = offset + stage.grasps
@@ -176,9 +176,10 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
             empty = 0
             while done < stage_end:
                 scenario = load_scenario(stage.scenario_of(scene_counter))
-                generate_scene(world, camera, scenario, objects, training_scene_seed(config.seed, scene_counter))
+                scene_seed = training_scene_seed(config.seed, scene_counter)
+                generate_scene(world, camera, scenario, objects, scene_seed)
                 scene_counter += 1
-                episode = Episode(executor, cap=stage_end - done)
+                episode = Episode(executor, cap=stage_end - done, scene_seed=scene_seed)
                 for step in episode.play(lambda obs: method.act(obs, explore=True)):
                     attempt = step.attempt
                     method.record(attempt, step.obs, executor.observation(step.outcome.after))
@@ -281,7 +282,7 @@ def _check_meta(meta: dict, config: TrainConfig) -> None:
         )
     stored = json.loads(json.dumps(meta.get("train_config", {}), default=str))  # tuples as lists, like wanted
     wanted = json.loads(json.dumps(config.identity()))
-    for key in ("method", "profile", "net", "seed", "stage", "grasps", "overrides"):
+    for key in ("method", "profile", "net", "seed", "stage", "grasps", "overrides", "camera_noise"):
         if key in stored and stored[key] != wanted[key]:  # older checkpoints hold no overrides
             raise FaglError(
                 f"the checkpoint in results was trained with {key}={stored[key]!r}, not {wanted[key]!r}"

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from fagl_bench.bench.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
-from fagl_bench.bench.tables import md, method_rank, paper_label, published, table_label
+from fagl_bench.bench.tables import md, method_rank, noise_of, paper_label, published, table_label, without_noise
 from fagl_bench.errors import FaglError
 from fagl_bench.sim.scenes import SCENARIOS
 
@@ -29,6 +29,8 @@ def reference_label(rows: pd.DataFrame, reference: str) -> str:
     if reference in labels:
         return reference
     matches = [label for label in labels if paper_label(label) == reference]
+    if not matches:  # a study through a noisy camera: its one row of that method
+        matches = [label for label in labels if paper_label(without_noise(label)) == reference]
     if len(matches) != 1:
         held = ", ".join(labels) or "no runs"
         which = "no stored run of" if not matches else "several stored labels of"
@@ -46,7 +48,10 @@ def compare(rows: pd.DataFrame, reference: str = "fagl", objects: str = "seen", 
     if "deg_norm" in rows:  # ADG under another normalization is not comparable
         rows = rows[rows["deg_norm"] == rows.loc[rows["label"] == ours, "deg_norm"].iloc[0]]
     out = []
-    peers = sorted((label for label in rows["label"].unique() if label != ours and paper_label(label)), key=method_rank)
+    # peers: the Table I/II rows seen through the same camera (trained and evaluated) as the reference
+    noise = noise_of(ours)
+    labels = [label for label in rows["label"].unique() if label != ours and noise_of(label) == noise]
+    peers = sorted((label for label in labels if paper_label(without_noise(label))), key=method_rank)
     for peer in peers:
         for scenario in SCENARIOS:
             x = strata(rows[(rows["label"] == ours) & (rows["scenario"] == scenario)])

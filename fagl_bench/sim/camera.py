@@ -121,7 +121,8 @@ def project_heightmaps(capture: Capture, camera: Camera | Pinhole, workspace: Wo
     n = workspace.pixels
     points = camera.points_world(capture.depth)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    row, col = workspace.pixel_of(x, y)
+    with np.errstate(invalid="ignore"):  # no reading (inf) gives no point: dropped by `keep`
+        row, col = workspace.pixel_of(x, y)
     keep = np.isfinite(z) & (row >= 0) & (row < n) & (col >= 0) & (col < n) & (z <= workspace.max_height_m)
     idx = np.flatnonzero(keep)
     cell = (row[idx] * n + col[idx]).astype(np.uint16 if n * n <= 65536 else np.int64)

@@ -27,14 +27,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from fagl_bench.errors import FaglError
 from fagl_bench.quality import Jaws, deg
 from fagl_bench.sim.antipodal import mu_min
-from fagl_bench.sim.camera import Camera, Heightmaps, observe
+from fagl_bench.sim.camera import Camera, Heightmaps, observe, project_heightmaps
 from fagl_bench.sim.gripper import Gripper, GripperConfig
+from fagl_bench.sim.noise import CameraNoise
 from fagl_bench.sim.world import World
 from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
 
@@ -86,23 +88,37 @@ class RestorativeExecutor:
         camera: Camera,
         gripper: GripperConfig | None = None,
         config: RssConfig | None = None,
+        noise: str = "none",
     ):
         self.world = world
         self.camera = camera
         self.gripper_config = gripper or GripperConfig()
         self.config = config or RssConfig()
+        self.noise = CameraNoise.of(noise, camera.config)  # what the camera adds to every frame (sim/noise.py)
         self.gripper: Gripper | None = None
         self.render_s = 0.0
+        self._scene: int | None = None
+        self._frames = 0  # frames taken of the scene so far: each noise draw's index
 
     # --- scenes and observations ---------------------------------------------------------
 
-    def attach(self) -> None:
-        """Add the gripper to a freshly built scene (World.reset removes it with everything)."""
+    def attach(self, scene_seed: int | None = None) -> None:
+        """Add the gripper to a freshly built scene (World.reset removes it with everything);
+        the scene's seed seeds a noisy camera's draws."""
+        if self.noise.on and scene_seed is None:
+            raise FaglError(f"a camera with '{self.noise.model}' noise needs the scene's seed")
         self.gripper = Gripper(self.world, self.gripper_config)
+        self._scene, self._frames = scene_seed, 0
 
     def observe(self) -> Heightmaps:
         start = time.perf_counter()
-        maps = observe(self.world, self.camera)
+        if self.noise.on:
+            frame = self.camera.capture(self.world.client)
+            frame = replace(frame, depth=self.noise.apply(frame.depth, self._scene, self._frames))
+            self._frames += 1
+            maps = project_heightmaps(frame, self.camera, self.world.config.workspace)
+        else:
+            maps = observe(self.world, self.camera)
         self.render_s += time.perf_counter() - start
         return maps
 

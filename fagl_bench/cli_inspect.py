@@ -1,5 +1,7 @@
-"""`fagl-bench quality`: DEG, ADG and the Eq. 9 feedback of one grasp from two captures (a real
-robot's, a VPG log's, or those `run --save-captures` wrote). It parses and prints only."""
+"""The commands that look at something without running the protocol: the object sets, one
+scene, the registered methods, decision latency, and `quality` (DEG, ADG and the Eq. 9 feedback
+of one grasp from two captures: a real robot's, a VPG log's, or those `run --save-captures`
+wrote). Like cli.py, each parses, makes one library call and prints."""
 
 from __future__ import annotations
 
@@ -13,6 +15,58 @@ from fagl_bench import options as opt
 from fagl_bench.norms import DEFAULT_DEG_NORM
 
 FolderOption = Optional[Path]  # noqa: UP045 - typer reads the annotation
+
+
+def objects(
+    objects: opt.ObjectSetOption = "seen",
+    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON list instead of a table.")] = False,
+    fit_gripper: opt.FitOption = False,
+) -> None:
+    """List the kinds of an object set with their size and mass."""
+    from fagl_bench.render import print_objects
+    from fagl_bench.sim.objects import load_object_set
+
+    print_objects(load_object_set(objects, fit_gripper=fit_gripper), as_json)
+
+
+def scenes(
+    scenario: opt.ScenarioOption = "cluttered",
+    objects: opt.ObjectsOption = "seen",
+    seed: Annotated[int, typer.Option(help="Scene seed; the committed evaluation scenes use seeds from 1000000.")] = 0,
+    out: Annotated[Path, typer.Option(help="Folder for color.png, depth.png and scene.json.")] = Path("results/scenes"),
+    fit_gripper: opt.FitOption = False,
+    preview: Annotated[bool, typer.Option(help="Draw the color heightmap in a color terminal.")] = True,
+    camera_noise: opt.CameraNoiseOption = "none",
+) -> None:
+    """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
+    from fagl_bench.bench.snapshot import snapshot_scene
+    from fagl_bench.render import print_scene
+
+    print_scene(snapshot_scene(scenario, objects, seed, out, fit_gripper, camera_noise), seed, preview)
+
+
+def methods(
+    config: opt.ConfigOption = None,
+) -> None:
+    """List the registered methods (plugins included, with the distribution each comes from): what
+    they see and what their samples are labelled with."""
+    from fagl_bench import registry
+    from fagl_bench.render import print_methods
+
+    print_methods(registry.methods().values(), None if config is None else registry.method_spec(config))
+
+
+def latency(
+    method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
+    net: opt.NetOption = "lite",
+    calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
+    device: opt.DeviceOption = "auto",
+) -> None:
+    """Median and p90 milliseconds per decision (observation in, grasp out)."""
+    from fagl_bench.bench.latency import measure_latency
+    from fagl_bench.render import print_latency
+
+    print_latency(method, measure_latency(method, net=net, calls=calls, device=device))
 
 
 def quality(

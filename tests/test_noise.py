@@ -1,0 +1,133 @@
+"""A camera that is not perfect: each noise model's statistics on synthetic depth images, its
+seeding, and noisy runs that are as reproducible as clean ones."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.cli import app
+from fagl_bench.sim.noise import CameraNoise
+from tests.test_cli import assert_one_line_error
+
+FLAT = np.full((300, 300), 0.6, np.float32)
+
+
+def error(model: str, depth=FLAT, scene=7, frame=0, **kw) -> np.ndarray:
+    return CameraNoise(model, **kw).apply(depth, scene, frame).astype(np.float64) - depth
+
+
+@pytest.mark.parametrize("model", ["norm", "trans"])
+def test_gaussian_noise_has_sd_5_mm_and_no_bias(model):
+    e = error(model)
+    assert abs(e.mean()) < 2e-4 and e.std() == pytest.approx(0.005, rel=0.03)
+
+
+def test_trans_reads_across_a_step_as_often_as_a_shift_rounds_over():
+    step = np.full((400, 100), 0.6, np.float32)
+    step[:, 50:] = 0.5
+    seen = CameraNoise("trans").apply(step, 1, 0)
+    across = np.mean(seen[:, 49] < 0.55)  # the column left of the step reads the right side
+    # when its column shift rounds to +1 or more: P(N(0, 1) > 0.5) = 0.3085 (rows stay on the same side)
+    assert across == pytest.approx(0.3085, abs=0.05)
+
+
+def test_dex_scales_each_scene_once_with_a_gamma_of_mean_1_and_sd_3_percent():
+    scales = []
+    for scene in range(400):
+        frames = [CameraNoise("dex").apply(FLAT, scene, frame) for frame in range(2)]
+        medians = [float(np.median(f)) / 0.6 for f in frames]
+        scales.append(medians[0])
+        assert medians[0] == pytest.approx(medians[1], abs=2e-3)  # one calibration for the scene's frames
+    # gamma(shape 1000, scale 1/1000): mean 1, sd 1/sqrt(1000) = 0.0316
+    assert np.mean(scales) == pytest.approx(1.0, abs=0.005) and np.std(scales) == pytest.approx(0.0316, rel=0.12)
+
+
+def test_dex_adds_a_correlated_field_to_half_the_frames():
+    fields = []
+    for frame in range(300):
+        seen = CameraNoise("dex").apply(FLAT, 3, frame).astype(np.float64)
+        fields.append(seen - np.median(seen))
+    spread = np.array([f.std() for f in fields])
+    with_field = spread > 1e-4
+    assert with_field.mean() == pytest.approx(0.5, abs=0.08)
+    field = np.stack([f for f, on in zip(fields, with_field) if on])
+    # iid N(0, 5 mm) nodes 4 px apart, interpolated bilinearly: sd 5 mm x 2/3 (E[(1-t)^2 + t^2] = 2/3 per axis)
+    assert field.std() == pytest.approx(0.005 * 2 / 3, rel=0.12)
+    neighbours = np.corrcoef(field[:, :, :-1].ravel(), field[:, :, 1:].ravel())[0, 1]
+    assert neighbours > 0.8  # correlated, unlike per-pixel noise
+
+
+@pytest.mark.parametrize(("z", "sd"), [(0.4, 0.0012), (1.0, 0.0012 + 0.0019 * 0.36)])
+def test_kinect_axial_noise_follows_nguyen_et_al(z, sd):
+    e = error("kinect", np.full((300, 300), z, np.float32))
+    assert np.isfinite(e).all()  # a flat surface has no shadow and no step
+    assert e.std() == pytest.approx(sd, rel=0.04) and abs(e.mean()) < 1e-4
+
+
+def test_kinect_has_no_reading_in_the_projectors_shadow_and_at_the_step():
+    step = np.full((400, 100), 0.6, np.float32)
+    step[:, 50:] = 0.5  # the right half is 10 cm closer
+    seen = CameraNoise("kinect", fx_px=616.0).apply(step, 2, 0)
+    invalid = ~np.isfinite(seen)
+    # disparity 616 x 0.075 / z: 92.4 px on the right, 77.0 px on the left, 15.4 px apart, so the
+    # 15 columns left of the step are not lit; the step's first column is dropped half the time
+    assert invalid[:, 35:50].all() and not invalid[:, :35].any() and not invalid[:, 51:].any()
+    assert invalid[:, 50].mean() == pytest.approx(0.5, abs=0.08)
+
+
+def test_draws_are_seeded_by_scene_and_frame():
+    a, b = CameraNoise("norm").apply(FLAT, 5, 3), CameraNoise("norm").apply(FLAT, 5, 3)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, CameraNoise("norm").apply(FLAT, 5, 4))
+    assert not np.array_equal(a, CameraNoise("norm").apply(FLAT, 6, 3))
+    assert CameraNoise("none").apply(FLAT, 5, 3) is FLAT
+
+
+def test_the_noise_enters_ids_and_labels_only_when_there_is_one():
+    assert EvalConfig("oracle", "single").run_id == "oracle__single__seen__seed0__local-tol"
+    assert EvalConfig("oracle", "single", camera_noise="dex").run_id == "oracle@dex__single__seen__seed0__local-tol"
+    assert TrainConfig("ain").run_id == "ain__quick__lite__delta1__parts__seed0"
+    trained = EvalConfig("ain", "single", camera_noise="dex", train_noise="dex")
+    assert trained.label == "ain-lite-quick-d1-dex@dex"
+    assert trained.train_config().run_id == "ain__quick__lite__delta1__parts__dex__seed0"
+    assert EvalConfig("ain", "single", camera_noise="kinect").train_config().run_id == TrainConfig("ain").run_id
+
+
+def comparable(rows) -> pd.DataFrame:
+    frame = pd.DataFrame(rows).drop(columns=list(TIMING_COLUMNS))
+    return frame.assign(**{c: frame[c].map(tuple) for c in ("others_moved_mm", "others_rotated_deg")})
+
+
+def test_a_noisy_run_is_reproducible_and_resumes_exactly():
+    config = EvalConfig("oracle", "scattered", attempts=10, camera_noise="trans")
+    rows = evaluate(config)
+    clean = evaluate(EvalConfig("oracle", "scattered", attempts=10))
+    assert not comparable(rows)["deg_union"].equals(comparable(clean)["deg_union"])  # the frames were noisy
+    first = [r for r in rows if r["scene_seed"] == rows[0]["scene_seed"]]
+    assert 0 < len(first) < len(rows)
+    resumed = evaluate(config, done=first)  # the later scenes played again, in a fresh world
+    assert comparable(resumed).equals(comparable(rows))
+
+
+@pytest.mark.parametrize("model", ["none", "norm", "trans", "dex", "kinect"])
+def test_run_takes_every_noise_model_and_its_manifest_names_it(tmp_path, model):
+    args = ["run", "--method", "oracle", "--scenario", "single", "--attempts", "2", "--results", str(tmp_path)]
+    result = CliRunner().invoke(app, [*args, "--camera-noise", model])
+    assert result.exit_code == 0, result.output
+    (manifest,) = (tmp_path / "runs").glob("*/manifest.json")
+    assert json.loads(manifest.read_text())["config"]["camera_noise"] == model
+    assert ("@" in manifest.parent.name) == (model != "none")
+
+
+def test_an_unknown_noise_model_is_one_line(tmp_path):
+    result = CliRunner().invoke(app, ["run", "--camera-noise", "fog", "--results", str(tmp_path)])
+    assert_one_line_error(result, "unknown --camera-noise 'fog'")
+    assert_one_line_error(CliRunner().invoke(app, ["run", "--train-noise", "dex"]), "does not learn")
+
