@@ -131,3 +131,29 @@ def test_an_unknown_noise_model_is_one_line(tmp_path):
     assert_one_line_error(result, "unknown --camera-noise 'fog'")
     assert_one_line_error(CliRunner().invoke(app, ["run", "--train-noise", "dex"]), "does not learn")
 
+
+
+def reference_rows(label: str, moved: list[float], deg: list[float]) -> pd.DataFrame:
+    """Successful attempts of one label, each reading `deg` under every normalization."""
+    n = len(moved)
+    rows = {"label": label, "method": label.split("@")[0].split("-")[0], "scenario": "single", "objects": "seen"}
+    rows.update(seed=0, attempt=range(n), g=True, mu_min=0.5, grasped_moved_mm=moved, others_moved_mm=[[0.0]] * n)
+    frame = pd.DataFrame(rows)
+    for norm in ("union", "hw", "local", "union_tol", "hw_tol", "local_tol"):
+        frame[f"deg_{norm}"] = deg
+    return frame
+
+
+def test_clean_lifts_are_read_per_noise_model():
+    from fagl_bench.bench.noise_check import by_model, clean_lifts
+
+    rows = pd.concat([
+        reference_rows("oracle@norm", [0.5, 0.2, 3.0, 0.9], [0.0, 0.1, 0.5, 0.3]),
+        reference_rows("oracle", [0.1, 0.1], [0.0, 0.0]),
+        reference_rows("ain-lite-quick-d1-dex@norm", [0.1], [0.9]),  # trained through noise: not a reference
+    ])  # fmt: skip
+    models = by_model(rows)
+    assert sorted(models) == ["none", "norm"] and len(models["norm"]) == 4
+    lifts = clean_lifts(models["norm"]).set_index("deg_norm").loc["local-tol"]
+    # the three lifts under 1 mm read 0, 0.1 and 0.3: median 0.1, p90 0.1 + 0.8 x 0.2 = 0.26
+    assert (lifts["n"], lifts["median"], lifts["max"]) == (3, 0.1, 0.3) and lifts["p90"] == pytest.approx(0.26)

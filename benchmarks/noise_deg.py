@@ -1,0 +1,47 @@
+"""DEG under a noisy camera, validated (issue 23, docs/design.md 7.25): the references (oracle and
+random) evaluated through every noise model on the three scenarios, then, per model and
+normalization, Spearman's rho of DEG with the simulator's truths, the label's bits, what clean
+lifts read, and the references' AADG|g=1. Resumable: stored runs are not played again.
+
+    python benchmarks/noise_deg.py RESULTS [--seeds 1] [--attempts 30] [--model norm --model dex ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from fagl_bench.bench.evaluate import EvalConfig
+from fagl_bench.bench.noise_check import REFERENCES, aadg_given_success, validation
+from fagl_bench.bench.run import run_benchmark
+from fagl_bench.bench.store import ResultStore
+from fagl_bench.sim.noise import NOISE_MODELS
+from fagl_bench.sim.scenes import SCENARIOS
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", type=Path)
+    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--attempts", type=int, default=30)
+    parser.add_argument("--model", action="append", choices=NOISE_MODELS, default=None)
+    parser.add_argument("--workers", type=int, default=1)
+    args = parser.parse_args()
+    for model in args.model or NOISE_MODELS:
+        for seed in range(args.seeds):
+            for method in REFERENCES:
+                for scenario in SCENARIOS:
+                    config = EvalConfig(method, scenario, attempts=args.attempts, seed=seed, camera_noise=model)
+                    start = time.perf_counter()
+                    result = run_benchmark(config, args.results, workers=args.workers)
+                    state = "stored" if result.skipped else f"{time.perf_counter() - start:.0f} s"
+                    print(f"{config.run_id}: GSR {result.gsr:.2f} ({state})", flush=True)
+    rows = ResultStore.open(args.results).all_rows()
+    print(validation(rows).to_string(index=False, float_format="%.3f"))
+    print()
+    print(aadg_given_success(rows).to_string(index=False, float_format="%.3f"))
+
+
+if __name__ == "__main__":
+    main()
