@@ -3,7 +3,10 @@ random) evaluated through every noise model on the three scenarios, then, per mo
 normalization, Spearman's rho of DEG with the simulator's truths, the label's bits, what clean
 lifts read, and the references' AADG|g=1. Resumable: stored runs are not played again.
 
-    python benchmarks/noise_deg.py RESULTS [--seeds 1] [--attempts 30] [--model norm --model dex ...]
+    python benchmarks/noise_deg.py RESULTS [--seeds 1] [--attempts 30] [--model norm --model dex ...] [--save-captures]
+
+With --save-captures every attempt's frames are kept (about 1.3 MB an attempt), so another DEG
+measurement can be tried on the very frames the rows were measured on (`fagl_bench.assess`).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ def main() -> None:
     parser.add_argument("--attempts", type=int, default=30)
     parser.add_argument("--model", action="append", choices=NOISE_MODELS, default=None)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--save-captures", action="store_true")
     args = parser.parse_args()
     for model in args.model or NOISE_MODELS:
         for seed in range(args.seeds):
@@ -34,7 +38,7 @@ def main() -> None:
                 for scenario in SCENARIOS:
                     config = EvalConfig(method, scenario, attempts=args.attempts, seed=seed, camera_noise=model)
                     start = time.perf_counter()
-                    result = run_benchmark(config, args.results, workers=args.workers)
+                    result = run_benchmark(config, args.results, workers=args.workers, save_captures=args.save_captures)
                     state = "stored" if result.skipped else f"{time.perf_counter() - start:.0f} s"
                     print(f"{config.run_id}: GSR {result.gsr:.2f} ({state})", flush=True)
     rows = ResultStore.open(args.results).all_rows()

@@ -151,6 +151,7 @@ def _jaws(record: dict, where: str) -> Jaws:
 # --- the picture -------------------------------------------------------------------------
 
 SCALE = 2  # screen pixels per heightmap cell
+FOOTER = 64  # pixels of caption under the panels: DEG on two lines, the labels on a third
 JAWS_BGR, FOOTPRINT_BGR = (0, 220, 255), (60, 220, 60)
 
 
@@ -185,11 +186,12 @@ def picture(result: Assessment, path: Path) -> Path:
         drawn.append(np.vstack([header, big]))
     image = np.hstack(drawn)
     d, lab = result.as_dict(), result.label
-    caption = "  ".join(f"{norm} {value:.3f}" for norm, value in d["deg"].items())
+    values = list(d["deg"].items())
+    captions = ["DEG  " + "  ".join(f"{norm} {value:.3f}" for norm, value in values[i : i + 5]) for i in (0, 5)]
     labels = f"g={int(result.g)}  DEG[{lab.deg_norm}]={lab.deg:.3f}  A={lab.adg:.3f}  A_hat={lab.adg_hat:.3f}"
     labels += f"  R={lab.feedback:.3f}"
-    footer = np.zeros((44, image.shape[1], 3), np.uint8)
-    for line, text in enumerate((caption, labels)):
+    footer = np.zeros((FOOTER, image.shape[1], 3), np.uint8)
+    for line, text in enumerate((*captions, labels)):
         cv2.putText(footer, text, (4, 16 + 20 * line), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (230, 230, 230), 1, cv2.LINE_AA)
     path = Path(path)
     writable_folder(path.parent)

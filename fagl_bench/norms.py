@@ -2,5 +2,6 @@
 
 DEG_BASES = ("union", "hw", "local")  # what the changed pixels are divided by
 TOLERANT = "-tol"  # suffix: count only the changes no one-cell shift of an edge explains
-DEG_NORMS = (*DEG_BASES, *(base + TOLERANT for base in DEG_BASES))
+WIDE = "-tol2"  # suffix: only the changes no shift of up to two cells explains (a noisy camera, 7.25)
+DEG_NORMS = (*DEG_BASES, *(base + TOLERANT for base in DEG_BASES), *(base + WIDE for base in DEG_BASES))
 DEFAULT_DEG_NORM = "local-tol"  # chosen by the validation of docs/design.md 7.18

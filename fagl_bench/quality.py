@@ -5,7 +5,8 @@ restorative manipulation. Three normalizations are kept (docs/design.md 7.1): `h
 changed pixels by H x W as Eq. 1 does; `union` by the pixels that are foreground in either image;
 `local` by the grasped part's footprint in I^- (found from the images alone), so the value grades
 the grasp whatever else lies in the scene. Each has a `-tol` twin that counts only the changes no
-one-cell shift of an edge explains (docs/design.md 7.18), so a clean lift and put-back reads 0.
+one-cell shift of an edge explains (docs/design.md 7.18), so a clean lift and put-back reads 0,
+and a `-tol2` twin forgiving shifts of two cells, which a noisy camera's edges make (7.25).
 
 The executor only measures (an `Attempt` holds DEG under every normalization); labels are made
 here, in one place: `FeedbackConfig.label` turns an attempt into (DEG, ADG, A_hat, R) under one
@@ -27,6 +28,7 @@ __all__ = ["DEG_NORMS", "Deg", "FeedbackConfig", "Jaws", "Label", "adg", "adg_ha
 ADG_STEPS = ("equation", "figure")
 OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black shadows below this
 CELL_KERNEL = np.ones((3, 3), np.uint8)  # one cell in every direction
+TWO_CELLS = np.ones((5, 5), np.uint8)  # two cells in every direction: the `-tol2` normalizations
 PART_STEP_M = 0.004  # a height step between neighbouring cells that ends a part's surface in I^-
 
 
@@ -51,10 +53,13 @@ def changed_pixels(before: np.ndarray, after: np.ndarray) -> tuple[int, int]:
     return int(np.count_nonzero(changed)), int(np.count_nonzero(unexplained))
 
 
-def changed_masks(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The changed pixels and the unexplained ones of `changed_pixels`, as bool masks."""
-    grown_before = cv2.dilate(before.view(np.uint8), CELL_KERNEL).view(bool)
-    grown_after = cv2.dilate(after.view(np.uint8), CELL_KERNEL).view(bool)
+def changed_masks(
+    before: np.ndarray, after: np.ndarray, kernel: np.ndarray = CELL_KERNEL
+) -> tuple[np.ndarray, np.ndarray]:
+    """The changed pixels and the unexplained ones of `changed_pixels`, as bool masks; `kernel`
+    is how far an edge may shift and still explain a change (TWO_CELLS for `-tol2`)."""
+    grown_before = cv2.dilate(before.view(np.uint8), kernel).view(bool)
+    grown_after = cv2.dilate(after.view(np.uint8), kernel).view(bool)
     return before != after, (before & ~grown_after) | (after & ~grown_before)
 
 
@@ -124,8 +129,9 @@ class Jaws:
 def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -> Deg:
     """DEG of two binary images, as counts (Eq. 1 and the normalizations of docs/design.md 7.1)."""
     changed, changed_tol = changed_pixels(before, after)
+    changed_tol2 = int(np.count_nonzero(changed_masks(before, after, TWO_CELLS)[1]))
     union = int(np.count_nonzero(before | after))
-    return Deg(changed=changed, changed_tol=changed_tol, size=before.size, union=union, footprint=footprint)
+    return Deg(changed, changed_tol, before.size, union, footprint, changed_tol2)
 
 
 def deg(color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray) -> Deg:

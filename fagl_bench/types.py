@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fagl_bench.config import PART_HEIGHT_M
-from fagl_bench.norms import DEG_NORMS, TOLERANT
+from fagl_bench.norms import DEG_NORMS, TOLERANT, WIDE
 
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
 
@@ -72,16 +72,17 @@ class Deg:
     size: int  # H x W
     union: int  # pixels foreground in either image
     footprint: int  # the grasped part as B(I^-) shows it: the foreground under the grasp
+    changed_tol2: int = 0  # of the changed pixels, the ones no shift of up to two cells explains
 
     def value(self, norm: str) -> float:
         """changed / H*W (`hw`, Eq. 1 literally), / the union of foregrounds (`union`), or / the
         grasped part's footprint (`local`); capped at 1 (Eq. 2 needs P in [0, 1]; only `local`
-        can exceed it); `-tol` counts only unexplained changes. A change over an empty
-        denominator reads 1."""
+        can exceed it); `-tol` counts only the changes no one-cell shift explains, `-tol2` those no
+        shift of two cells explains. A change over an empty denominator reads 1."""
         if norm not in DEG_NORMS:
             raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
-        base = norm.removesuffix(TOLERANT)
-        changed = self.changed_tol if norm.endswith(TOLERANT) else self.changed
+        base, _, tolerance = norm.partition("-")
+        changed = {"": self.changed, TOLERANT[1:]: self.changed_tol, WIDE[1:]: self.changed_tol2}[tolerance]
         whole = {"hw": self.size, "union": self.union, "local": self.footprint}[base]
         return min(changed / whole, 1.0) if whole else float(changed > 0)
 

@@ -73,7 +73,7 @@ def test_quality_json_and_picture(saved, tmp_path):
     assert printed["deg"]["local-tol"] == rows.iloc[0]["deg_local_tol"]
     assert {"adg", "adg_hat", "feedback"} <= set(printed)
     image = cv2.imread(str(picture))
-    assert image.shape == (22 + 2 * N + 44, 3 * 2 * N, 3)  # three panels of 2 px a cell, title, caption
+    assert image.shape == (22 + 2 * N + 64, 3 * 2 * N, 3)  # three panels of 2 px a cell, title, caption
 
 
 # --- a capture made by hand: a camera straight down over one square -------------------------
@@ -107,7 +107,8 @@ def test_a_part_taken_away_reads_as_worked_out_by_hand(tmp_path):
     deg = result.as_dict()["deg"]
     # 400 cells turn background; the union is those 400, the footprint the whole square
     hw = 400 / N**2
-    assert deg == {"union": 1.0, "hw": hw, "local": 1.0, "union-tol": 1.0, "hw-tol": hw, "local-tol": 1.0}
+    assert deg == {"union": 1.0, "hw": hw, "local": 1.0, "union-tol": 1.0, "hw-tol": hw, "local-tol": 1.0,
+                   "union-tol2": 1.0, "hw-tol2": hw, "local-tol2": 1.0}  # fmt: skip
     assert (result.label.adg, result.label.adg_hat, result.label.feedback) == (0.0, 0.0, 0.5)  # g = 1, A <= 1 - c_3
 
 
@@ -117,10 +118,20 @@ def test_a_part_moved_one_cell_is_explained_by_the_tolerance(tmp_path):
     deg = assess(tmp_path / "before", tmp_path / "after", "110,110,90").as_dict()["deg"]
     # a column of 20 lost on the left, 20 gained on the right; each is one cell from the other's edge
     assert (deg["union"], deg["local"], deg["hw"]) == (40 / 420, 40 / 400, 40 / N**2)
-    assert deg["union-tol"] == deg["local-tol"] == 0.0
+    assert deg["union-tol"] == deg["local-tol"] == deg["local-tol2"] == 0.0
     unchanged = assess(tmp_path / "before", tmp_path / "before", "110,110,90")
     assert unchanged.as_dict()["deg"] == dict.fromkeys(DEG_NORMS, 0.0) and unchanged.label.feedback == 2.0
     assert assess(tmp_path / "before", tmp_path / "before", "110,110,90", g=False).label.feedback == 0.0
+
+
+def test_a_part_moved_two_cells_is_explained_by_the_wide_tolerance_only(tmp_path):
+    write_hand_capture(tmp_path / "before", (100, 100))
+    write_hand_capture(tmp_path / "after", (100, 102))
+    deg = assess(tmp_path / "before", tmp_path / "after", "110,110,0").as_dict()["deg"]
+    # columns 100-101 lost, 120-121 gained (80 cells); of them, 100 and 121 lie two cells from the
+    # other image's square: 40 no one-cell shift explains, none that a two-cell shift leaves
+    assert (deg["union"], deg["union-tol"], deg["local-tol"]) == (80 / 440, 40 / 440, 40 / 400)
+    assert deg["union-tol2"] == deg["local-tol2"] == deg["hw-tol2"] == 0.0
 
 
 def test_a_vpg_log_reads_as_the_capture_folder_of_the_same_images(saved, tmp_path):

@@ -16,7 +16,7 @@ import pandas as pd
 
 from fagl_bench.bench.paper import TABLE_I
 from fagl_bench.errors import FaglError
-from fagl_bench.norms import DEG_NORMS
+from fagl_bench.norms import DEG_NORMS, WIDE
 from fagl_bench.quality import FeedbackConfig, adg, adg_hat, feedback
 from fagl_bench.types import deg_column
 
@@ -29,10 +29,19 @@ TRUTHS = {
 }
 
 
+REQUIRED = [norm for norm in DEG_NORMS if not norm.endswith(WIDE)]  # what every row of 0.4.0 on carries
+
+
+def norms_of(rows: pd.DataFrame) -> list[str]:
+    """The normalizations whose DEG every one of the rows carries (rows written before the
+    `-tol2` twins lack them)."""
+    return [norm for norm in DEG_NORMS if deg_column(norm) in rows and rows[deg_column(norm)].notna().all()]
+
+
 def with_truth(rows: pd.DataFrame) -> pd.DataFrame:
     """The successful attempts that carry the truth (rows of 0.4.0 on), each once, with the
     others' summed motion; an error when there are none."""
-    columns = [deg_column(norm) for norm in DEG_NORMS]
+    columns = [deg_column(norm) for norm in REQUIRED]
     if rows.empty or not {"mu_min", *columns} <= set(rows):
         raise FaglError("no stored rows carry DEG under every normalization and mu_min: run some methods at 0.4.0")
     chosen = rows[rows["g"].astype(bool) & rows["mu_min"].notna()].dropna(subset=columns).copy()
@@ -54,7 +63,7 @@ def spearman_table(rows: pd.DataFrame) -> pd.DataFrame:
 
     chosen = with_truth(rows)
     out = []
-    for norm in DEG_NORMS:
+    for norm in norms_of(chosen):
         for scenario in (*SCENARIOS, "all"):
             group = chosen if scenario == "all" else chosen[chosen["scenario"] == scenario]
             entry = {"deg_norm": norm, "scenario": scenario, "n": len(group)}
@@ -73,7 +82,7 @@ def label_distribution(rows: pd.DataFrame, labels: FeedbackConfig | None = None)
     c = cfg.c
     chosen = with_truth(rows)
     out = {}
-    for norm in DEG_NORMS:
+    for norm in norms_of(chosen):
         values = [feedback(True, adg(p), adg_hat(p, c), c, cfg.r, cfg.e) for p in chosen[deg_column(norm)]]
         out[norm] = pd.Series(values, dtype=float).round(4).value_counts(normalize=True)
     return pd.DataFrame(out).T.fillna(0.0).sort_index(axis=1)
@@ -85,7 +94,7 @@ def aadg_given_success(rows: pd.DataFrame) -> pd.DataFrame:
     chosen = with_truth(rows)
     out = []
     for method, group in chosen.groupby("label"):
-        for norm in DEG_NORMS:
+        for norm in norms_of(chosen):
             entry = {"method": method, "deg_norm": norm}
             for scenario in SCENARIOS:
                 values = group.loc[group["scenario"] == scenario, deg_column(norm)]

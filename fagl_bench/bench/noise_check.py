@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from fagl_bench.bench.deg_check import TRUTHS, label_bits, label_distribution, spearman_table, with_truth
+from fagl_bench.bench.deg_check import TRUTHS, label_bits, label_distribution, norms_of, spearman_table, with_truth
 from fagl_bench.bench.tables import noise_of
 from fagl_bench.errors import FaglError
-from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
+from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.sim.noise import NOISE_MODELS
 from fagl_bench.types import deg_column
 
@@ -44,7 +44,7 @@ def clean_lifts(rows: pd.DataFrame) -> pd.DataFrame:
     chosen = with_truth(rows)
     lifts = chosen[chosen["grasped_moved_mm"] < CLEAN_MM]
     out = []
-    for norm in DEG_NORMS:
+    for norm in norms_of(chosen):
         values = lifts[deg_column(norm)].to_numpy(float)
         stats = (np.median(values), np.quantile(values, 0.9), values.max()) if len(values) else (np.nan,) * 3
         out.append({"deg_norm": norm, "n": len(values), "median": stats[0], "p90": stats[1], "max": stats[2]})
@@ -60,7 +60,7 @@ def validation(rows: pd.DataFrame) -> pd.DataFrame:
         pooled = rho[rho["scenario"] == "all"].set_index("deg_norm")[list(TRUTHS)]
         bits = label_bits(label_distribution(chosen))
         lifts = clean_lifts(chosen).set_index("deg_norm")
-        for norm in DEG_NORMS:
+        for norm in norms_of(chosen):
             entry = {"noise": model, "deg_norm": norm, "rho": float(pooled.loc[norm].fillna(0.0).mean())}
             entry.update({f"rho {truth}": float(pooled.loc[norm, truth]) for truth in TRUTHS})
             entry.update(bits=float(bits[norm]), lifts=int(lifts.loc[norm, "n"]))
