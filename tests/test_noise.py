@@ -4,6 +4,7 @@ seeding, and noisy runs that are as reproducible as clean ones."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -157,3 +158,25 @@ def test_clean_lifts_are_read_per_noise_model():
     lifts = clean_lifts(models["norm"]).set_index("deg_norm").loc["local-tol"]
     # the three lifts under 1 mm read 0, 0.1 and 0.3: median 0.1, p90 0.1 + 0.8 x 0.2 = 0.26
     assert (lifts["n"], lifts["median"], lifts["max"]) == (3, 0.1, 0.3) and lifts["p90"] == pytest.approx(0.26)
+
+
+def test_noisy_rows_are_named_apart_and_compared_only_with_rows_through_the_same_camera():
+    from fagl_bench.bench.outputs import noise_of_run, study_folder
+    from fagl_bench.bench.tables import noise_of, paper_label, without_noise
+    from fagl_bench.bench.versus import compare
+    from tests.test_tables import study
+
+    assert noise_of("ain-lite-quick-d1-dex@kinect") == ("dex", "kinect") and noise_of("oracle") == ("", "")
+    assert without_noise("ain-lite-quick-d1-dex@kinect") == "ain-lite-quick-d1"
+    assert without_noise("oracle@dex") == "oracle"
+    assert paper_label("oracle@dex") is None and paper_label("fagl-lite-quick-d1-dex") is None
+    assert noise_of_run("ain__quick__lite__delta1__parts__dex__paper__seed2") == "dex"
+    assert noise_of_run("ain__quick__lite__delta1__parts__seed2") == "none"
+    assert study_folder(Path("r"), "quick", "paper", "dex", "kinect") == Path("r/studies/quick-dex@kinect-paper")
+    assert study_folder(Path("r"), "quick") == Path("r/studies/quick")
+    clean = study({"fagl": [27, 28, 26], "vgl": [10, 12, 9]})
+    noisy = study({"fagl": [20, 21, 19], "vgl": [5, 6, 4], "ain": [25, 26, 24]})
+    noisy["label"] = noisy["label"] + "@dex"
+    table = compare(pd.concat([clean, noisy]), "fagl-lite-quick-d1@dex").set_index("peer")
+    assert list(table.index) == ["vgl@dex", "ain@dex"]  # the clean rows are no peers of a noisy FAGL
+    assert table.loc["vgl@dex", "GSR"] == pytest.approx((60 - 15) / 90)
