@@ -22,7 +22,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from fagl_bench.bench.store import writable_folder
 from fagl_bench.captures import Frame, check_pair, read_capture, read_vpg_log
 from fagl_bench.errors import FaglError
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
@@ -193,6 +192,8 @@ def picture(result: Assessment, path: Path) -> Path:
     footer = np.zeros((FOOTER, image.shape[1], 3), np.uint8)
     for line, text in enumerate((*captions, labels)):
         cv2.putText(footer, text, (4, 16 + 20 * line), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (230, 230, 230), 1, cv2.LINE_AA)
+    from fagl_bench.bench.store import writable_folder  # pandas, which nothing else here needs
+
     path = Path(path)
     writable_folder(path.parent)
     try:
