@@ -180,3 +180,34 @@ def test_noisy_rows_are_named_apart_and_compared_only_with_rows_through_the_same
     table = compare(pd.concat([clean, noisy]), "fagl-lite-quick-d1@dex").set_index("peer")
     assert list(table.index) == ["vgl@dex", "ain@dex"]  # the clean rows are no peers of a noisy FAGL
     assert table.loc["vgl@dex", "GSR"] == pytest.approx((60 - 15) / 90)
+
+
+def test_a_training_through_noise_is_its_own_run_and_evaluated_by_name(tmp_path, monkeypatch):
+    from fagl_bench.bench.run import run_benchmark
+    from fagl_bench.bench.train import checkpoint_dir, train
+    from fagl_bench.learning.checkpoint import load_checkpoint
+    from fagl_bench.registry import REGISTRY
+    from tests.test_registry import SPEC
+
+    monkeypatch.setitem(REGISTRY, SPEC.name, SPEC)
+    noisy = TrainConfig("tallest", "smoke", camera_noise="dex")
+    train(noisy, tmp_path)
+    assert checkpoint_dir(tmp_path, noisy).name == "tallest__smoke__lite__delta1__parts__dex__seed0"
+    meta = load_checkpoint(checkpoint_dir(tmp_path, noisy) / "final.pt")["meta"]
+    assert meta["train_config"]["camera_noise"] == "dex"  # the checkpoint says which camera it learned through
+    config = EvalConfig("tallest", "single", attempts=2, profile="smoke", camera_noise="dex", train_noise="dex")
+    result = run_benchmark(config, tmp_path)  # finds the noisy training: nothing is trained again
+    assert result.rows["label"].eq("tallest-lite-smoke-d1-dex@dex").all()
+    assert not checkpoint_dir(tmp_path, TrainConfig("tallest", "smoke")).exists()
+
+
+def test_scenes_shows_the_scene_through_the_noisy_camera(tmp_path):
+    import cv2
+
+    for model in ("none", "kinect"):
+        out = tmp_path / model
+        result = CliRunner().invoke(app, ["scenes", "--scenario", "single", "--camera-noise", model, "--out", str(out),
+                                          "--no-preview"])  # fmt: skip
+        assert result.exit_code == 0, result.output
+    clean, noisy = (cv2.imread(str(tmp_path / m / "depth.png")) for m in ("none", "kinect"))
+    assert clean.shape == noisy.shape and not np.array_equal(clean, noisy)
