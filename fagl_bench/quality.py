@@ -63,11 +63,11 @@ def changed_masks(
     return before != after, (before & ~grown_after) | (after & ~grown_before)
 
 
-def footprint(before: np.ndarray, depth: np.ndarray, region: np.ndarray) -> np.ndarray:
+def footprint(before: np.ndarray, depth: np.ndarray, region: np.ndarray, step: float = PART_STEP_M) -> np.ndarray:
     """The grasped part as the images show it: the surface of B(I^-) that the jaws meet, grown
     from the foreground cell under the jaws nearest their centre across neighbouring cells
-    whose heights differ by at most PART_STEP_M (a part's surface is smooth at 2 mm a cell, the
-    edge between two touching parts is not), plus its one-cell rim. When the jaws meet no
+    whose heights differ by at most `step` (PART_STEP_M: a part's surface is smooth at 2 mm a
+    cell, the edge between two touching parts is not), plus its one-cell rim. When the jaws meet no
     foreground, the region between them: what a grasp there could have held. A bool mask."""
     under = before & region
     if not under.any():
@@ -78,7 +78,7 @@ def footprint(before: np.ndarray, depth: np.ndarray, region: np.ndarray) -> np.n
     fill = np.pad(~before, 1).view(np.uint8)  # floodFill never enters the background
     heights = np.ascontiguousarray(depth, dtype=np.float32)
     flags = 8 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)
-    cv2.floodFill(heights, fill, (int(cols[nearest]), int(rows[nearest])), 0, PART_STEP_M, PART_STEP_M, flags)
+    cv2.floodFill(heights, fill, (int(cols[nearest]), int(rows[nearest])), 0, step, step, flags)
     surface = fill[1:-1, 1:-1] == 2
     return cv2.dilate(surface.view(np.uint8), CELL_KERNEL).view(bool) & before
 

@@ -1,0 +1,106 @@
+"""Other DEG measurements tried on the frames a study saved (issue 23, docs/design.md 7.26): for
+every success of every run with `captures/` under RESULTS, DEG over the grasped part's footprint
+is measured again from the saved frames with each candidate (an edge tolerance of k cells, a
+flood-fill step, a median filter of the depth image before projection), then per camera-noise
+model: what clean lifts read (median, p90), the mean Spearman rho with the three truths, and the
+Eq. 9 label's bits. The first candidate is `local-tol` as the rows hold it (a check: its numbers
+are the rows').
+
+    python benchmarks/deg_candidates.py RESULTS
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+from scipy.stats import spearmanr
+
+from fagl_bench.assess import read_jaws
+from fagl_bench.bench.deg_check import TRUTHS, label_bits
+from fagl_bench.bench.noise_check import CLEAN_MM
+from fagl_bench.bench.tables import noise_of
+from fagl_bench.captures import Frame, read_capture
+from fagl_bench.quality import FeedbackConfig, adg, adg_hat, binarize, changed_masks, feedback, footprint
+
+
+@dataclass(frozen=True)
+class Candidate:
+    name: str
+    cells: int = 1  # how far an edge may shift and still explain a change
+    step_m: float = 0.004  # the footprint's flood-fill step
+    median_px: int = 0  # a median filter of the depth image (pixels), 0 for none
+
+
+CANDIDATES = (
+    Candidate("local-tol"),
+    Candidate("local-tol2", cells=2),
+    Candidate("tol2, 8 mm step", cells=2, step_m=0.008),
+    Candidate("tol2, median 5", cells=2, median_px=5),
+    Candidate("tol2, 8 mm, median 5", cells=2, step_m=0.008, median_px=5),
+    Candidate("tol3", cells=3),
+)
+
+
+def filtered(frame: Frame, size: int) -> Frame:
+    if not size:
+        return frame
+    depth = frame.capture.depth
+    valid = np.isfinite(depth)
+    smooth = cv2.medianBlur(np.where(valid, depth, 0).astype(np.float32), size)
+    return replace(frame, capture=replace(frame.capture, depth=np.where(valid, smooth, np.inf).astype(np.float32)))
+
+
+def local_deg(before: Frame, after: Frame, jaws, candidate: Candidate) -> float:
+    """DEG over the footprint, counting only the changes no shift of `cells` explains."""
+    maps_before, maps_after = (filtered(frame, candidate.median_px).heightmaps() for frame in (before, after))
+    mask_before, mask_after = binarize(maps_before.color), binarize(maps_after.color)
+    region = jaws.region(mask_before.shape, before.workspace.resolution_m)
+    part = int(np.count_nonzero(footprint(mask_before, maps_before.depth, region, candidate.step_m)))
+    kernel = np.ones((2 * candidate.cells + 1,) * 2, np.uint8)
+    unexplained = int(np.count_nonzero(changed_masks(mask_before, mask_after, kernel)[1]))
+    return min(unexplained / part, 1.0) if part else float(unexplained > 0)
+
+
+def measured(results: Path) -> pd.DataFrame:
+    out = []
+    for run in sorted((results / "runs").iterdir()):
+        if not (run / "captures").is_dir():
+            continue
+        rows = pd.read_parquet(run / "attempts.parquet")
+        for row in rows[rows["g"].astype(bool)].itertuples():
+            folder = run / "captures" / f"{row.attempt:04d}"
+            before, after = read_capture(folder / "before"), read_capture(folder / "after")
+            jaws = read_jaws(folder / "grasp.json")
+            entry = {"noise": noise_of(row.label)[1] or "none", "mu_min": row.mu_min}
+            entry.update(grasped_moved_mm=row.grasped_moved_mm, others_mm=float(np.sum(row.others_moved_mm)))
+            entry.update({c.name: local_deg(before, after, jaws, c) for c in CANDIDATES})
+            out.append(entry)
+    return pd.DataFrame(out)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", type=Path)
+    args = parser.parse_args()
+    table = measured(args.results)
+    tolerance = FeedbackConfig().c  # the base C the rows are labelled under
+    print(f"{'noise':<7} {'candidate':<22} {'n':>4} {'lifts':>5} {'median':>7} {'p90':>6} {'rho':>6} {'bits':>5}")
+    for model, group in table.groupby("noise"):
+        lifts = group[group["grasped_moved_mm"] < CLEAN_MM]
+        for candidate in CANDIDATES:
+            rho = np.nanmean([spearmanr(group[candidate.name], group[t]).statistic for t in TRUTHS])
+            values = [feedback(True, adg(p), adg_hat(p, tolerance), tolerance) for p in group[candidate.name]]
+            shares = pd.Series(values).round(4).value_counts(normalize=True)
+            bits = float(label_bits(shares.to_frame().T).iloc[0])
+            clean = lifts[candidate.name]
+            print(f"{model:<7} {candidate.name:<22} {len(group):>4} {len(lifts):>5} {clean.median():>7.3f} "
+                  f"{clean.quantile(0.9):>6.3f} {rho:>6.3f} {bits:>5.2f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
