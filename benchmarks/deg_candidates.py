@@ -2,9 +2,10 @@
 every success of every run with `captures/` under RESULTS, DEG over the grasped part's footprint
 is measured again from the saved frames with each candidate (an edge tolerance of k cells, a
 flood-fill step, a median filter of the depth image before projection), then per camera-noise
-model: what clean lifts read (median, p90), the mean Spearman rho with the three truths, and the
-Eq. 9 label's bits. The first candidate is `local-tol` as the rows hold it (a check: its numbers
-are the rows').
+model: what clean lifts read (median, p90), the mean Spearman rho with the three truths, the
+Eq. 9 label's bits, and each candidate's rho minus the first's with a 95 % bootstrap interval
+(attempts resampled within each seed, the same draws for every candidate). The first candidate
+is `local-tol` as the rows hold it (a check: its numbers are the rows').
 
     python benchmarks/deg_candidates.py RESULTS
 """
@@ -76,11 +77,27 @@ def measured(results: Path) -> pd.DataFrame:
             folder = run / "captures" / f"{row.attempt:04d}"
             before, after = read_capture(folder / "before"), read_capture(folder / "after")
             jaws = read_jaws(folder / "grasp.json")
-            entry = {"noise": noise_of(row.label)[1] or "none", "mu_min": row.mu_min}
+            entry = {"noise": noise_of(row.label)[1] or "none", "seed": row.seed, "mu_min": row.mu_min}
             entry.update(grasped_moved_mm=row.grasped_moved_mm, others_mm=float(np.sum(row.others_moved_mm)))
             entry.update({c.name: local_deg(before, after, jaws, c) for c in CANDIDATES})
             out.append(entry)
     return pd.DataFrame(out)
+
+
+def mean_rho(group: pd.DataFrame, column: str) -> float:
+    return float(np.nanmean([spearmanr(group[column], group[truth]).statistic for truth in TRUTHS]))
+
+
+def rho_gain(group: pd.DataFrame, candidate: str, reference: str, draws: int = 400) -> tuple[float, float, float]:
+    """rho(candidate) - rho(reference) and its 95 % bootstrap interval, resampling within seeds."""
+    rng = np.random.default_rng(0)
+    strata = [np.flatnonzero(group["seed"].to_numpy() == seed) for seed in group["seed"].unique()]
+    gains = []
+    for _ in range(draws):
+        picked = group.iloc[np.concatenate([rng.choice(s, size=len(s)) for s in strata])]
+        gains.append(mean_rho(picked, candidate) - mean_rho(picked, reference))
+    lo, hi = np.percentile(gains, [2.5, 97.5])
+    return mean_rho(group, candidate) - mean_rho(group, reference), float(lo), float(hi)
 
 
 def main() -> None:
@@ -89,17 +106,20 @@ def main() -> None:
     args = parser.parse_args()
     table = measured(args.results)
     tolerance = FeedbackConfig().c  # the base C the rows are labelled under
-    print(f"{'noise':<7} {'candidate':<22} {'n':>4} {'lifts':>5} {'median':>7} {'p90':>6} {'rho':>6} {'bits':>5}")
+    header = f"{'noise':<7} {'candidate':<22} {'n':>4} {'lifts':>5} {'median':>7} {'p90':>6} {'rho':>6} {'bits':>5}"
+    print(header + "  rho - first [95 %]")
     for model, group in table.groupby("noise"):
         lifts = group[group["grasped_moved_mm"] < CLEAN_MM]
         for candidate in CANDIDATES:
-            rho = np.nanmean([spearmanr(group[candidate.name], group[t]).statistic for t in TRUTHS])
+            rho = mean_rho(group, candidate.name)
+            gain, lo, hi = rho_gain(group, candidate.name, CANDIDATES[0].name)
             values = [feedback(True, adg(p), adg_hat(p, tolerance), tolerance) for p in group[candidate.name]]
             shares = pd.Series(values).round(4).value_counts(normalize=True)
             bits = float(label_bits(shares.to_frame().T).iloc[0])
             clean = lifts[candidate.name]
             print(f"{model:<7} {candidate.name:<22} {len(group):>4} {len(lifts):>5} {clean.median():>7.3f} "
-                  f"{clean.quantile(0.9):>6.3f} {rho:>6.3f} {bits:>5.2f}")  # fmt: skip
+                  f"{clean.quantile(0.9):>6.3f} {rho:>6.3f} {bits:>5.2f}  "
+                  f"{gain:+.3f} [{lo:+.3f}, {hi:+.3f}]")  # fmt: skip
 
 
 if __name__ == "__main__":
