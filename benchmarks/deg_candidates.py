@@ -3,11 +3,12 @@ every success of every run with `captures/` under RESULTS, DEG over the grasped 
 is measured again from the saved frames with each candidate (an edge tolerance of k cells, a
 flood-fill step, a median filter of the depth image before projection), then per camera-noise
 model: what clean lifts read (median, p90), the mean Spearman rho with the three truths, the
-Eq. 9 label's bits, and each candidate's rho minus the first's with a 95 % bootstrap interval
-(attempts resampled within each seed, the same draws for every candidate). The first candidate
-is `local-tol` as the rows hold it (a check: its numbers are the rows').
+Eq. 9 label's bits, and each candidate's rho minus the reference's (default: the first) with a
+95 % bootstrap interval (attempts resampled within each seed, the same draws for every
+candidate). The first candidate is `local-tol` as the rows hold it (a check: its numbers are
+the rows').
 
-    python benchmarks/deg_candidates.py RESULTS
+    python benchmarks/deg_candidates.py RESULTS [--reference local-tol2]
 """
 
 from __future__ import annotations
@@ -103,16 +104,18 @@ def rho_gain(group: pd.DataFrame, candidate: str, reference: str, draws: int = 4
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path)
+    parser.add_argument("--reference", default=CANDIDATES[0].name, choices=[c.name for c in CANDIDATES],
+                        help="The candidate the differences are taken against.")  # fmt: skip
     args = parser.parse_args()
     table = measured(args.results)
     tolerance = FeedbackConfig().c  # the base C the rows are labelled under
     header = f"{'noise':<7} {'candidate':<22} {'n':>4} {'lifts':>5} {'median':>7} {'p90':>6} {'rho':>6} {'bits':>5}"
-    print(header + "  rho - first [95 %]")
+    print(header + f"  rho - {args.reference} [95 %]")
     for model, group in table.groupby("noise"):
         lifts = group[group["grasped_moved_mm"] < CLEAN_MM]
         for candidate in CANDIDATES:
             rho = mean_rho(group, candidate.name)
-            gain, lo, hi = rho_gain(group, candidate.name, CANDIDATES[0].name)
+            gain, lo, hi = rho_gain(group, candidate.name, args.reference)
             values = [feedback(True, adg(p), adg_hat(p, tolerance), tolerance) for p in group[candidate.name]]
             shares = pd.Series(values).round(4).value_counts(normalize=True)
             bits = float(label_bits(shares.to_frame().T).iloc[0])
