@@ -14,10 +14,9 @@ the rows').
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
@@ -49,12 +48,7 @@ CANDIDATES = (
 
 
 def filtered(frame: Frame, size: int) -> Frame:
-    if not size:
-        return frame
-    depth = frame.capture.depth
-    valid = np.isfinite(depth)
-    smooth = cv2.medianBlur(np.where(valid, depth, 0).astype(np.float32), size)
-    return replace(frame, capture=replace(frame.capture, depth=np.where(valid, smooth, np.inf).astype(np.float32)))
+    return frame.median_filtered(size) if size else frame
 
 
 def local_deg(before: Frame, after: Frame, jaws, candidate: Candidate) -> float:

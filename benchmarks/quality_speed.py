@@ -1,5 +1,6 @@
 """What grading one grasp from two captures costs: `fagl_bench.assess.assess`, split into reading
-the folders, projecting both frames into heightmaps and measuring DEG with its labels.
+the folders, projecting both frames into heightmaps, median-filtering both depth images and
+projecting them again (the `-tol2-med` twins), and measuring DEG with its labels.
 
     python benchmarks/quality_speed.py [--attempts 10] [--repeat 5]
 
@@ -19,7 +20,7 @@ from fagl_bench.assess import assess, read_jaws
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.run import run_benchmark
 from fagl_bench.captures import read_capture
-from fagl_bench.quality import measure
+from fagl_bench.quality import MEDIAN_PX, measure
 
 
 def main() -> None:
@@ -30,7 +31,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         run = run_benchmark(EvalConfig("oracle", "cluttered", attempts=args.attempts), Path(tmp), save_captures=True)
         folders = sorted((run.folder / "captures").iterdir())
-        parts = {"read": [], "project": [], "measure": [], "assess (all)": []}
+        parts = {"read": [], "project": [], "median": [], "measure": [], "assess (all)": []}
         for _ in range(args.repeat):
             for folder in folders:
                 start = time.perf_counter()
@@ -39,12 +40,16 @@ def main() -> None:
                 read = time.perf_counter()
                 maps = before.heightmaps(), after.heightmaps()
                 projected = time.perf_counter()
+                smooth = before.median_filtered(MEDIAN_PX).heightmaps(), after.median_filtered(MEDIAN_PX).heightmaps()
+                filtered = time.perf_counter()
                 region = jaws.region(maps[0].depth.shape, before.workspace.resolution_m)
-                measure(maps[0].color, maps[1].color, maps[0].depth, region)
+                median = (smooth[0].color, smooth[1].color, smooth[0].depth)
+                measure(maps[0].color, maps[1].color, maps[0].depth, region, median)
                 done = time.perf_counter()
                 parts["read"].append(read - start)
                 parts["project"].append(projected - read)
-                parts["measure"].append(done - projected)
+                parts["median"].append(filtered - projected)
+                parts["measure"].append(done - filtered)
                 start = time.perf_counter()
                 assess(folder / "before", folder / "after", folder / "grasp.json")
                 parts["assess (all)"].append(time.perf_counter() - start)

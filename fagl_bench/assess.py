@@ -25,7 +25,7 @@ import numpy as np
 from fagl_bench.captures import Frame, check_pair, read_capture, read_vpg_log
 from fagl_bench.errors import FaglError
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
-from fagl_bench.quality import FeedbackConfig, Jaws, Label, measure
+from fagl_bench.quality import MEDIAN_PX, FeedbackConfig, Jaws, Label, measure
 from fagl_bench.sim.camera import Heightmaps
 from fagl_bench.sim.gripper import GripperConfig
 from fagl_bench.types import Deg
@@ -83,7 +83,9 @@ def assess(
         raise FaglError(f"the grasp at cell ({jaws.row}, {jaws.col}) is outside the {n} x {n} workspace grid")
     maps_before, maps_after = before.heightmaps(), after.heightmaps()
     region = jaws.region(maps_before.depth.shape, workspace.resolution_m)
-    measured, masks = measure(maps_before.color, maps_after.color, maps_before.depth, region)
+    smooth_before, smooth_after = (frame.median_filtered(MEDIAN_PX).heightmaps() for frame in (before, after))
+    median = (smooth_before.color, smooth_after.color, smooth_before.depth)
+    measured, masks = measure(maps_before.color, maps_after.color, maps_before.depth, region, median)
     label = FeedbackConfig(delta=delta, deg_norm=deg_norm).grade(measured, g)
     seconds = time.perf_counter() - start
     return Assessment(measured, label, g, delta, jaws, workspace.resolution_m, maps_before, maps_after, masks, seconds)

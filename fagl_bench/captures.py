@@ -23,7 +23,7 @@ iteration N is `data/color-images/NNNNNN.0.color.png` and `data/depth-images/NNN
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -31,7 +31,7 @@ import numpy as np
 
 from fagl_bench.config import WorkspaceConfig
 from fagl_bench.errors import FaglError
-from fagl_bench.sim.camera import Capture, Heightmaps, Pinhole, project_heightmaps
+from fagl_bench.sim.camera import Capture, Heightmaps, Pinhole, median_filtered, project_heightmaps
 
 SAVED_DEPTH_SCALE = 1e-4  # metres per unit of the depth.png a run saves (VPG's 0.1 mm)
 VPG_DEPTH_SCALE = 1e-4
@@ -51,6 +51,10 @@ class Frame:
     def heightmaps(self) -> Heightmaps:
         """The heightmaps of the frame, by the projection every run uses (`project_heightmaps`)."""
         return project_heightmaps(self.capture, self.camera, self.workspace)
+
+    def median_filtered(self, size: int) -> Frame:
+        """The frame with its depth image median-filtered (the `-med` DEG, docs/design.md 7.27)."""
+        return replace(self, capture=median_filtered(self.capture, size))
 
 
 # --- writing -------------------------------------------------------------------------------

@@ -6,7 +6,9 @@ changed pixels by H x W as Eq. 1 does; `union` by the pixels that are foreground
 `local` by the grasped part's footprint in I^- (found from the images alone), so the value grades
 the grasp whatever else lies in the scene. Each has a `-tol` twin that counts only the changes no
 one-cell shift of an edge explains (docs/design.md 7.18), so a clean lift and put-back reads 0,
-and a `-tol2` twin forgiving shifts of two cells, which a noisy camera's edges make (7.25).
+a `-tol2` twin forgiving shifts of two cells, which a noisy camera's edges make (7.25), and
+`-tol2-med`, the same on heightmaps projected from 5 x 5 median-filtered depth images, the
+measure that holds under per-pixel depth noise (7.27).
 
 The executor only measures (an `Attempt` holds DEG under every normalization); labels are made
 here, in one place: `FeedbackConfig.label` turns an attempt into (DEG, ADG, A_hat, R) under one
@@ -16,7 +18,7 @@ with its own C x delta through the same call.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -30,6 +32,7 @@ OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black sh
 CELL_KERNEL = np.ones((3, 3), np.uint8)  # one cell in every direction
 TWO_CELLS = np.ones((5, 5), np.uint8)  # two cells in every direction: the `-tol2` normalizations
 PART_STEP_M = 0.004  # a height step between neighbouring cells that ends a part's surface in I^-
+MEDIAN_PX = 5  # the `-med` twins' median filter of each depth image, pixels (docs/design.md 7.27)
 
 
 def binarize(color: np.ndarray, floor: int = OTSU_FLOOR) -> np.ndarray:
@@ -134,14 +137,28 @@ def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -
     return Deg(changed, changed_tol, before.size, union, footprint, changed_tol2)
 
 
-def deg(color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray) -> Deg:
+Maps = tuple[np.ndarray, np.ndarray, np.ndarray]  # I^-'s color, I^+'s color, I^-'s depth heightmap
+
+
+def deg(
+    color_before: np.ndarray,
+    color_after: np.ndarray,
+    depth_before: np.ndarray,
+    region: np.ndarray,
+    median: Maps | None = None,
+) -> Deg:
     """DEG P of a restorative manipulation from the heightmaps of I^- and I^+ (Eq. 1); `region`
-    is the cells between the grasp's open jaws, which finds the grasped part in I^-."""
-    return measure(color_before, color_after, depth_before, region)[0]
+    is the cells between the grasp's open jaws, which finds the grasped part in I^-. `median`:
+    the same heightmaps projected from median-filtered depth images, for the `-med` twins."""
+    return measure(color_before, color_after, depth_before, region, median)[0]
 
 
 def measure(
-    color_before: np.ndarray, color_after: np.ndarray, depth_before: np.ndarray, region: np.ndarray
+    color_before: np.ndarray,
+    color_after: np.ndarray,
+    depth_before: np.ndarray,
+    region: np.ndarray,
+    median: Maps | None = None,
 ) -> tuple[Deg, dict[str, np.ndarray]]:
     """DEG as `deg` gives it, with the masks it is counted on: `before` and `after` (Otsu),
     the grasped part's `footprint`, the `changed` pixels and the `unexplained` ones."""
@@ -149,7 +166,10 @@ def measure(
     part = footprint(before, depth_before, region)
     changed, unexplained = changed_masks(before, after)
     masks = {"before": before, "after": after, "footprint": part, "changed": changed, "unexplained": unexplained}
-    return deg_from_binary(before, after, int(np.count_nonzero(part))), masks
+    measured = deg_from_binary(before, after, int(np.count_nonzero(part)))
+    if median is not None:
+        measured = replace(measured, median=measure(*median, region)[0])
+    return measured, masks
 
 
 def adg(p: float) -> float:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fagl_bench.config import PART_HEIGHT_M
-from fagl_bench.norms import DEG_NORMS, TOLERANT, WIDE
+from fagl_bench.norms import DEG_NORMS, MEDIAN, TOLERANT, WIDE
 
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
 
@@ -73,14 +73,18 @@ class Deg:
     union: int  # pixels foreground in either image
     footprint: int  # the grasped part as B(I^-) shows it: the foreground under the grasp
     changed_tol2: int = 0  # of the changed pixels, the ones no shift of up to two cells explains
+    median: Deg | None = None  # the same counts on median-filtered frames: the `-med` twins (7.27)
 
     def value(self, norm: str) -> float:
         """changed / H*W (`hw`, Eq. 1 literally), / the union of foregrounds (`union`), or / the
         grasped part's footprint (`local`); capped at 1 (Eq. 2 needs P in [0, 1]; only `local`
         can exceed it); `-tol` counts only the changes no one-cell shift explains, `-tol2` those no
-        shift of two cells explains. A change over an empty denominator reads 1."""
+        shift of two cells explains, `-tol2-med` the same on median-filtered frames (NaN when
+        they were not measured). A change over an empty denominator reads 1."""
         if norm not in DEG_NORMS:
             raise ValueError(f"unknown DEG normalization '{norm}' (choose {', '.join(DEG_NORMS)})")
+        if norm.endswith(MEDIAN):
+            return self.median.value(norm.removesuffix(MEDIAN)) if self.median is not None else float("nan")
         base, _, tolerance = norm.partition("-")
         changed = {"": self.changed, TOLERANT[1:]: self.changed_tol, WIDE[1:]: self.changed_tol2}[tolerance]
         whole = {"hw": self.size, "union": self.union, "local": self.footprint}[base]

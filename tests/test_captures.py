@@ -105,10 +105,12 @@ def test_a_part_taken_away_reads_as_worked_out_by_hand(tmp_path):
     write_hand_capture(tmp_path / "after", None)
     result = assess(tmp_path / "before", tmp_path / "after", "110,110,0")  # jaws on the square
     deg = result.as_dict()["deg"]
-    # 400 cells turn background; the union is those 400, the footprint the whole square
+    # 400 cells turn background; the union is those 400, the footprint the whole square (the depth
+    # images are flat, so the median-filtered frames are the same frames)
     hw = 400 / N**2
     assert deg == {"union": 1.0, "hw": hw, "local": 1.0, "union-tol": 1.0, "hw-tol": hw, "local-tol": 1.0,
-                   "union-tol2": 1.0, "hw-tol2": hw, "local-tol2": 1.0}  # fmt: skip
+                   "union-tol2": 1.0, "hw-tol2": hw, "local-tol2": 1.0,
+                   "union-tol2-med": 1.0, "hw-tol2-med": hw, "local-tol2-med": 1.0}  # fmt: skip
     assert (result.label.adg, result.label.adg_hat, result.label.feedback) == (0.0, 0.0, 0.5)  # g = 1, A <= 1 - c_3
 
 

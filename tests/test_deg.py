@@ -40,7 +40,7 @@ def clean_grasp(world, executor, others: int = 4, push: str | None = None):
         place(world, kind, xy)
     neighbour = place(world, push, (0.11, -0.02)) if push else None
     world.settle()
-    executor.attach()
+    executor.attach(scene_seed=0)
     x, y, _ = world.pose(body).position
     z = max(float(world.bounds(body)[1][2]) - 0.022, 0.002)
     before = executor.observe()
@@ -57,6 +57,19 @@ def test_a_clean_centred_lift_and_put_back_in_a_scattered_scene_reads_near_zero(
     assert attempt.g and attempt.outcome == "success"
     assert attempt.deg.value(DEFAULT_DEG_NORM) < 0.05
     assert attempt.deg.value("union") > attempt.deg.value("union-tol")  # edge shifts alone read above 0
+
+
+@pytest.mark.parametrize("model", ["norm", "trans"])
+def test_a_clean_lift_through_per_pixel_noise_reads_near_zero_only_after_the_median_filter(world, camera, model):
+    # 5 mm of noise on every pixel reorders which point of a cell is highest, so the Otsu edges of
+    # the colour heightmap jitter by more than one cell: design record 7.26 measured clean lifts
+    # under local-tol at a p90 of 0.48 (norm) and 1.0 (trans), and under local-tol2-med at most 0.03.
+    # This lift reads local-tol 0.015 / 0.090, local-tol2 0.002 / 0.014, local-tol2-med 0 / 0.004:
+    # the same two-cell count without the filter reads more
+    attempt = clean_grasp(world, RestorativeExecutor(world, camera, noise=model))
+    assert attempt.g and attempt.outcome == "success"
+    assert attempt.deg.value("local-tol2-med") < 0.01
+    assert attempt.deg.value("local-tol2-med") < attempt.deg.value("local-tol2") < attempt.deg.value("local-tol")
 
 
 def test_a_grasp_that_pushes_a_neighbour_2cm_reads_higher(world, executor):

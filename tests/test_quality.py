@@ -1,8 +1,10 @@
 import numpy as np
 import pytest
 
-from fagl_bench.norms import DEG_NORMS
+from fagl_bench.norms import DEG_NORMS, MEDIAN
 from fagl_bench.quality import adg, adg_hat, binarize, deg, deg_from_binary, feedback, jaw_region, tolerance
+from fagl_bench.sim.camera import Capture, median_filtered
+from fagl_bench.types import Deg
 
 C = tolerance(3, 1.0)
 
@@ -77,7 +79,30 @@ def test_deg_of_a_synthetic_pair_with_a_known_flipped_count():
     assert p.value("union") == pytest.approx(60 / 130)
     assert p.value("union-tol") == pytest.approx(40 / 130)
     same = deg_from_binary(before, before)
-    assert all(same.value(norm) == 0.0 for norm in DEG_NORMS)
+    assert all(same.value(norm) == 0.0 for norm in DEG_NORMS if not norm.endswith(MEDIAN))
+    assert all(np.isnan(same.value(norm)) for norm in DEG_NORMS if norm.endswith(MEDIAN))  # not measured
+
+
+def test_the_median_twins_divide_the_filtered_frames_counts():
+    filtered = Deg(changed=30, changed_tol=12, size=224 * 224, union=200, footprint=40, changed_tol2=6)
+    p = Deg(changed=90, changed_tol=70, size=224 * 224, union=180, footprint=50, changed_tol2=45, median=filtered)
+    assert p.value("local-tol2") == pytest.approx(45 / 50)  # the unfiltered counts
+    assert p.value("local-tol2-med") == pytest.approx(6 / 40)  # the filtered part's own footprint
+    assert p.value("union-tol2-med") == pytest.approx(6 / 200)
+    assert p.value("hw-tol2-med") == pytest.approx(6 / (224 * 224))
+
+
+def test_the_median_filter_removes_a_spike_keeps_a_step_and_keeps_no_reading_unread():
+    depth = np.full((20, 20), 0.50, np.float32)
+    depth[:, 10:] = 0.60  # a step between columns 9 and 10
+    depth[5, 4] = 0.45  # a 5 cm spike on one pixel
+    depth[15, 15] = np.inf  # no reading
+    frame = Capture(rgb=np.zeros((20, 20, 3), np.uint8), depth=depth, body=np.zeros((20, 20), np.int32))
+    smooth = median_filtered(frame, 5).depth
+    assert smooth[5, 4] == pytest.approx(0.50)  # 24 of its 25 neighbours read 0.50
+    # beside the step, 15 of a window's 25 pixels lie on the pixel's own side: the edge stays put
+    assert smooth[8, 9] == pytest.approx(0.50) and smooth[8, 10] == pytest.approx(0.60)
+    assert np.isinf(smooth[15, 15]) and smooth[15, 14] == pytest.approx(0.60)
 
 
 def color_image(mask: np.ndarray, part=(160, 160, 165), tray=(33, 33, 38)) -> np.ndarray:

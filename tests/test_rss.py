@@ -45,7 +45,9 @@ def test_untouched_scene_has_zero_deg(world, executor):
     build_scene(world, scene_file("cluttered"), seen())
     executor.attach()
     first, second = executor.observe(), executor.observe()
-    p = deg(first.color, second.color, first.depth, np.ones(first.depth.shape, bool))
+    smooth = [executor.median_heightmaps(maps) for maps in (first, second)]
+    median = (smooth[0].color, smooth[1].color, smooth[0].depth)
+    p = deg(first.color, second.color, first.depth, np.ones(first.depth.shape, bool), median)
     assert all(p.value(norm) == 0.0 for norm in DEG_NORMS)
 
 

@@ -29,12 +29,12 @@ TRUTHS = {
 }
 
 
-REQUIRED = [norm for norm in DEG_NORMS if not norm.endswith(WIDE)]  # what every row of 0.4.0 on carries
+REQUIRED = [norm for norm in DEG_NORMS if WIDE not in norm]  # what every row of 0.4.0 on carries
 
 
 def norms_of(rows: pd.DataFrame) -> list[str]:
     """The normalizations whose DEG every one of the rows carries (rows written before the
-    `-tol2` twins lack them)."""
+    `-tol2` and `-tol2-med` twins lack them)."""
     return [norm for norm in DEG_NORMS if deg_column(norm) in rows and rows[deg_column(norm)].notna().all()]
 
 

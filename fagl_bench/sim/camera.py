@@ -12,9 +12,10 @@ seen) take the neighbour of median height.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
+import cv2
 import numpy as np
 
 from fagl_bench.config import CameraConfig, WorkspaceConfig
@@ -61,9 +62,19 @@ class Pinhole:
         rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
         return (rays @ self.pose[:3, :3].T).astype(np.float32)  # scaled by depth along the axis
 
+    @cached_property
+    def _ray_columns(self) -> tuple[np.ndarray, ...]:
+        return tuple(np.ascontiguousarray(self._rays_world[:, k]) for k in range(3))
+
     def points_world(self, depth: np.ndarray) -> np.ndarray:
         """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
         return self._rays_world * depth.reshape(-1, 1) + self.pose[:3, 3].astype(np.float32)
+
+    def world_xyz(self, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`points_world`'s three columns, each contiguous (the same float32 arithmetic, faster)."""
+        flat, origin = depth.reshape(-1), self.pose[:3, 3].astype(np.float32)
+        x, y, z = (ray * flat + origin[k] for k, ray in enumerate(self._ray_columns))
+        return x, y, z
 
 
 class Camera:
@@ -108,6 +119,9 @@ class Camera:
     def points_world(self, depth: np.ndarray) -> np.ndarray:
         return self.pinhole.points_world(depth)
 
+    def world_xyz(self, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.pinhole.world_xyz(depth)
+
     def pixel_of(self, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project world points to (u, v) pixel coordinates (columns, rows) of the full frame."""
         cam = (np.atleast_2d(points_world) - np.asarray(self.config.eye)) @ self._rotation
@@ -119,8 +133,7 @@ class Camera:
 def project_heightmaps(capture: Capture, camera: Camera | Pinhole, workspace: WorkspaceConfig) -> Heightmaps:
     """The heightmaps of a frame seen by `camera` (the simulated one or a capture folder's)."""
     n = workspace.pixels
-    points = camera.points_world(capture.depth)
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    x, y, z = camera.world_xyz(capture.depth)
     with np.errstate(invalid="ignore"):  # no reading (inf) gives no point: dropped by `keep`
         row, col = workspace.pixel_of(x, y)
     keep = np.isfinite(z) & (row >= 0) & (row < n) & (col >= 0) & (col < n) & (z <= workspace.max_height_m)
@@ -129,12 +142,12 @@ def project_heightmaps(capture: Capture, camera: Camera | Pinhole, workspace: Wo
     order = np.argsort(cell, kind="stable")  # a radix sort for 16-bit keys: linear time
     cell_sorted, z_sorted = cell[order], z[idx][order]
     starts = np.flatnonzero(np.r_[True, cell_sorted[1:] != cell_sorted[:-1]])
-    group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(order)]))
-    top = z_sorted == np.maximum.reduceat(z_sorted, starts)[group]
-    at_top = np.flatnonzero(top)
-    first = np.r_[True, group[at_top][1:] != group[at_top][:-1]]  # one highest point per cell
+    peak = np.repeat(np.maximum.reduceat(z_sorted, starts), np.diff(np.r_[starts, len(order)]))
+    at_top = np.flatnonzero(z_sorted == peak)
+    top_cells = cell_sorted[at_top]
+    first = np.r_[True, top_cells[1:] != top_cells[:-1]]  # one highest point per cell
     winners = idx[order[at_top[first]]]
-    cells = cell_sorted[at_top[first]].astype(np.int64)
+    cells = top_cells[first].astype(np.int64)
 
     height = np.zeros(n * n, dtype=np.float32)
     color = np.zeros((n * n, 3), dtype=np.uint8)
@@ -147,6 +160,14 @@ def project_heightmaps(capture: Capture, camera: Camera | Pinhole, workspace: Wo
     maps = [height.reshape(n, n), color.reshape(n, n, 3), body.reshape(n, n)]
     _fill_aliasing_holes(maps, seen.reshape(n, n))
     return Heightmaps(color=maps[1], depth=maps[0], body=maps[2], capture=capture)
+
+
+def median_filtered(capture: Capture, size: int) -> Capture:
+    """The frame with its depth image passed through a size x size median filter (cv2 takes 3 or 5
+    on float32). Pixels with no reading enter the filter as 0 and keep no reading after it."""
+    valid = np.isfinite(capture.depth)
+    smooth = cv2.medianBlur(np.where(valid, capture.depth, 0).astype(np.float32), size)
+    return replace(capture, depth=np.where(valid, smooth, np.inf).astype(np.float32))
 
 
 def _fill_aliasing_holes(maps: list[np.ndarray], seen: np.ndarray) -> None:

@@ -32,9 +32,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fagl_bench.errors import FaglError
-from fagl_bench.quality import Jaws, deg
+from fagl_bench.quality import MEDIAN_PX, Jaws, deg
 from fagl_bench.sim.antipodal import mu_min
-from fagl_bench.sim.camera import Camera, Heightmaps, observe, project_heightmaps
+from fagl_bench.sim.camera import Camera, Heightmaps, median_filtered, observe, project_heightmaps
 from fagl_bench.sim.gripper import Gripper, GripperConfig
 from fagl_bench.sim.noise import CameraNoise
 from fagl_bench.sim.world import World
@@ -99,6 +99,7 @@ class RestorativeExecutor:
         self.render_s = 0.0
         self._scene: int | None = None
         self._frames = 0  # frames taken of the scene so far: each noise draw's index
+        self._smooth: tuple[Heightmaps, Heightmaps] | None = None  # a frame and its median-filtered maps
 
     # --- scenes and observations ---------------------------------------------------------
 
@@ -108,7 +109,7 @@ class RestorativeExecutor:
         if self.noise.on and scene_seed is None:
             raise FaglError(f"a camera with '{self.noise.model}' noise needs the scene's seed")
         self.gripper = Gripper(self.world, self.gripper_config)
-        self._scene, self._frames = scene_seed, 0
+        self._scene, self._frames, self._smooth = scene_seed, 0, None
 
     def observe(self) -> Heightmaps:
         start = time.perf_counter()
@@ -121,6 +122,14 @@ class RestorativeExecutor:
             maps = observe(self.world, self.camera)
         self.render_s += time.perf_counter() - start
         return maps
+
+    def median_heightmaps(self, maps: Heightmaps) -> Heightmaps:
+        """The heightmaps of the same frame with its depth image median-filtered (the `-med` DEG);
+        the last frame's are kept, since a failure's O^+ is the next attempt's O^-."""
+        if self._smooth is None or self._smooth[0] is not maps:
+            capture = median_filtered(maps.capture, MEDIAN_PX)
+            self._smooth = maps, project_heightmaps(capture, self.camera, self.world.config.workspace)
+        return self._smooth[1]
 
     @staticmethod
     def observation(maps: Heightmaps) -> Observation:
@@ -173,11 +182,13 @@ class RestorativeExecutor:
             world.settle(cfg.settle_steps)
 
         region = self.jaws(grasp).region(before.depth.shape, world.config.workspace.resolution_m)
+        smooth_before, smooth_after = (self.median_heightmaps(maps) for maps in (before, after))
+        median = (smooth_before.color, smooth_after.color, smooth_before.depth)
         attempt = Attempt(
             grasp=grasp,
             g=g,
             outcome=outcome,
-            deg=deg(before.color, after.color, before.depth, region),
+            deg=deg(before.color, after.color, before.depth, region, median),
             disturbance=moved,
             grasped_kind=grasped_kind,
             carried_out=carried,
