@@ -1,13 +1,16 @@
 """Would the tests catch a broken grasp? One-line mutants of the rules every row rests on, each
 applied to a copy of this checkout, with the fast suite run against the copy.
 
-    python benchmarks/mutants.py                  # every mutant, the whole fast suite (-x)
+    python benchmarks/mutants.py                  # every mutant against the fast suite (-x)
     python benchmarks/mutants.py --only depth     # mutants whose name contains 'depth'
     python benchmarks/mutants.py --tests tests/test_grasp_rules.py tests/test_rss.py
+    python benchmarks/mutants.py --tests-from 738662d^   # the table before: that commit's tests
 
-Prints one line per mutant (caught or survived, the first failing test, seconds) and exits 1 if
-any survived. A mutant whose text is not found exactly once is an error: the rule moved, and the
-list here must follow it.
+Against the fast suite, each mutant's own test file runs first and the rest only if it survives
+there, so a caught mutant costs seconds and a survivor the whole suite. With --tests-from, the
+older tests run once on the unmutated copy first and must pass. Prints one line per mutant
+(caught or survived, the first failing test, seconds) and exits 1 if any survived. A mutant
+whose text is not found exactly once is an error: the rule moved, and the list here must follow it.
 """
 
 from __future__ import annotations
@@ -24,61 +27,72 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SKIP = {".git", ".venv", "results", "__pycache__", ".pytest_cache", ".ruff_cache", "build"}
 
 
 @dataclass(frozen=True)
 class Mutant:
     name: str
+    target: str  # the test file written to catch it (tests/<target>.py), run before the rest
     path: str
     old: str
     new: str
 
 
 MUTANTS = (
-    Mutant("double picks never detected", "fagl_bench/sim/rss.py", "if len(lifted) > 1:", "if len(lifted) > 5:"),
-    Mutant("grasp depth 12 mm, not 22", "fagl_bench/sim/gripper.py", "grasp_depth_m: float = 0.022",
-           "grasp_depth_m: float = 0.012"),
-    Mutant("floor margin 0 mm, not 2", "fagl_bench/sim/gripper.py", "min_tip_height_m: float = 0.002",
-           "min_tip_height_m: float = 0.0"),
-    Mutant("no aliasing hole ever filled", "fagl_bench/sim/camera.py", ".sum(axis=0) >= 6)", ".sum(axis=0) >= 9)"),
-    Mutant("holes take the highest neighbour", "fagl_bench/sim/camera.py",
-           "median = np.nanmedian(around, axis=0)", "median = np.nanmax(around, axis=0)"),
-    Mutant("a finding at 2 seeds", "fagl_bench/bench/versus.py", "MIN_SEEDS = 3", "MIN_SEEDS = 2"),
-    Mutant("tolerance C as j / (n + 2)", "fagl_bench/quality.py", "base = [j / (n + 1) for j in range(n + 1)]",
-           "base = [j / (n + 2) for j in range(n + 1)]"),
-    Mutant("the paper's rule is strict", "fagl_bench/sim/rss.py", "        return holding\n",
-           "        return outcome == \"success\"\n"),
-    Mutant("target copied every 4 updates", "fagl_bench/learning/dqn.py", "tau: int = 3", "tau: int = 4"),
-    Mutant("learning-rate floor 1e-5", "fagl_bench/learning/dqn.py", "lr_min: float = 1e-4", "lr_min: float = 1e-5"),
-    Mutant("exploration floor 0.05", "fagl_bench/learning/dqn_agent.py", "epsilon_min: float = 0.1",
-           "epsilon_min: float = 0.05"),
-    Mutant("training scenes without clutter", "fagl_bench/bench/profiles.py",
-           "return SCENARIOS[scene_index % len(SCENARIOS)]", "return SCENARIOS[scene_index % 2]"),
-    Mutant("a missed re-grasp keeps the part", "fagl_bench/sim/rss.py", "        world.remove_part(target)\n",
-           "        world.remove_part(target) if ok else None\n"),
-    Mutant("VGL trains its executed angle twice", "baselines/vgl.py",
-           "symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS", "symmetric = k"),
-    Mutant("AIN turns the scene the wrong way", "baselines/ain.py", "turned = rotate(padded, -phi)",
-           "turned = rotate(padded, phi)"),
-    Mutant("captures read as BGR", "fagl_bench/captures.py", "cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2RGB)",
-           "image[..., :3]"),
-    Mutant("depth.png read at 0.1 mm always", "fagl_bench/captures.py",
-           "* np.float32(scale)", "* np.float32(1e-4)"),
-    Mutant("a capture's floor ignored", "fagl_bench/captures.py", "        pose[2, 3] -= floor\n", "        pass\n"),
-    Mutant("dex's scale drawn for every frame", "fagl_bench/sim/noise.py",
-           "np.random.default_rng([NOISE_STREAM, scene_seed]).gamma", "rng.gamma"),
-    Mutant("kinect's shadow on the wrong side", "fagl_bench/sim/noise.py",
-           "shadow[:, :-s] |= disparity[:, s:] - disparity[:, :-s] >= s",
-           "shadow[:, s:] |= disparity[:, :-s] - disparity[:, s:] >= s"),
+    Mutant("double picks never detected", "test_success", "fagl_bench/sim/rss.py",
+           'if len(lifted) > 1:', 'if len(lifted) > 5:'),
+    Mutant("grasp depth 12 mm, not 22", "test_grasp_rules", "fagl_bench/sim/gripper.py",
+           'grasp_depth_m: float = 0.022', 'grasp_depth_m: float = 0.012'),
+    Mutant("floor margin 0 mm, not 2", "test_grasp_rules", "fagl_bench/sim/gripper.py",
+           'min_tip_height_m: float = 0.002', 'min_tip_height_m: float = 0.0'),
+    Mutant("no aliasing hole ever filled", "test_grasp_rules", "fagl_bench/sim/camera.py",
+           '.sum(axis=0) >= 6)', '.sum(axis=0) >= 9)'),
+    Mutant("holes take the highest neighbour", "test_grasp_rules", "fagl_bench/sim/camera.py",
+           'median = np.nanmedian(around, axis=0)', 'median = np.nanmax(around, axis=0)'),
+    Mutant("a finding at 2 seeds", "test_grasp_rules", "fagl_bench/bench/versus.py",
+           'MIN_SEEDS = 3', 'MIN_SEEDS = 2'),
+    Mutant("tolerance C as j / (n + 2)", "test_quality", "fagl_bench/quality.py",
+           'base = [j / (n + 1) for j in range(n + 1)]', 'base = [j / (n + 2) for j in range(n + 1)]'),
+    Mutant("the paper's rule is strict", "test_success", "fagl_bench/sim/rss.py",
+           '        return holding\n', '        return outcome == "success"\n'),
+    Mutant("target copied every 4 updates", "test_learning", "fagl_bench/learning/dqn.py",
+           'tau: int = 3', 'tau: int = 4'),
+    Mutant("learning-rate floor 1e-5", "test_learning", "fagl_bench/learning/dqn.py",
+           'lr_min: float = 1e-4', 'lr_min: float = 1e-5'),
+    Mutant("exploration floor 0.05", "test_learning", "fagl_bench/learning/dqn_agent.py",
+           'epsilon_min: float = 0.1', 'epsilon_min: float = 0.05'),
+    Mutant("training scenes without clutter", "test_learning", "fagl_bench/bench/profiles.py",
+           'return SCENARIOS[scene_index % len(SCENARIOS)]', 'return SCENARIOS[scene_index % 2]'),
+    Mutant("a missed re-grasp keeps the part", "test_grasp_rules", "fagl_bench/sim/rss.py",
+           '        world.remove_part(target)\n', '        world.remove_part(target) if ok else None\n'),
+    Mutant("VGL trains its executed angle twice", "test_peers", "baselines/vgl.py",
+           'symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS', 'symmetric = k'),
+    Mutant("AIN turns the scene the wrong way", "test_peers", "baselines/ain.py",
+           'turned = rotate(padded, -phi)', 'turned = rotate(padded, phi)'),
+    Mutant("captures read as BGR", "test_captures", "fagl_bench/captures.py",
+           'cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2RGB)', 'image[..., :3]'),
+    Mutant("depth.png read at 0.1 mm always", "test_captures", "fagl_bench/captures.py",
+           '* np.float32(scale)', '* np.float32(1e-4)'),
+    Mutant("a capture's floor ignored", "test_captures", "fagl_bench/captures.py",
+           '        pose[2, 3] -= floor\n', '        pass\n'),
+    Mutant("dex's scale drawn for every frame", "test_noise", "fagl_bench/sim/noise.py",
+           'np.random.default_rng([NOISE_STREAM, scene_seed]).gamma', 'rng.gamma'),
+    Mutant("kinect's shadow on the wrong side", "test_noise", "fagl_bench/sim/noise.py",
+           'shadow[:, :-s] |= disparity[:, s:] - disparity[:, :-s] >= s',
+           'shadow[:, s:] |= disparity[:, :-s] - disparity[:, s:] >= s'),
+    Mutant("the -med DEG measured unfiltered", "test_deg", "fagl_bench/sim/rss.py",
+           'capture = median_filtered(maps.capture, MEDIAN_PX)', 'capture = maps.capture'),
 )  # fmt: skip
 
 
 def copy_checkout(into: Path) -> Path:
-    def ignore(_folder, names):
-        return [n for n in names if n in SKIP or n.endswith(".egg-info")]
-
-    shutil.copytree(ROOT, into, ignore=ignore)
+    """The checkout's files as git sees them (tracked, and untracked but not ignored) under `into`."""
+    listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-co", "--exclude-standard", "-z"],
+                            capture_output=True, check=True).stdout.decode().split("\0")  # fmt: skip
+    for name in filter(None, listed):
+        if (ROOT / name).is_file():
+            (into / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, into / name)
     return into
 
 
@@ -91,7 +105,7 @@ def apply(mutant: Mutant, tree: Path) -> None:
 
 
 def run_suite(tree: Path, tests: list[str]) -> tuple[bool, str]:
-    """(caught, the first failing test) of the fast suite on `tree`."""
+    """(caught, the first failing test) of pytest on `tree`: the fast suite when `tests` is empty."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
     command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
     done = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
@@ -99,23 +113,55 @@ def run_suite(tree: Path, tests: list[str]) -> tuple[bool, str]:
     return done.returncode != 0, failed.group(1) if failed else ""
 
 
+def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path) -> tuple[bool, str]:
+    """Is the mutant caught? With no `tests` named: its own test file first and, if it survives
+    there, the whole fast suite (a test of the fast suite that fails has caught it either way).
+    A test that fails also on `clean`, the unmutated copy, caught nothing: that is an error."""
+    target = f"tests/{mutant.target}.py"
+    if not tests and (tree / target).is_file():
+        caught, first = run_suite(tree, [target])
+        if caught:
+            return caught, first
+    caught, first = run_suite(tree, tests)
+    if caught and first and run_suite(clean, [first])[0]:
+        raise SystemExit(f"error: {first} fails with no mutant too; fix it before reading the table")
+    return caught, first
+
+
+def prepared(folder: Path, tests_from: str) -> Path:
+    """A copy of this checkout; with `tests_from`, its tests/ replaced by that commit's."""
+    tree = copy_checkout(folder / "tree")
+    if tests_from:
+        shutil.rmtree(tree / "tests")
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", tests_from, "tests"], capture_output=True)
+        if archive.returncode:
+            raise SystemExit(f"error: no tests/ at '{tests_from}': {archive.stderr.decode().strip()}")
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive.stdout, check=True)
+    return tree
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="", help="Run the mutants whose name contains this text.")
     parser.add_argument("--tests", nargs="*", default=[], help="Test files or ids (default: the fast suite).")
+    parser.add_argument("--tests-from", default="", help="Use the tests/ of this commit (the table before).")
     args = parser.parse_args()
     chosen = [m for m in MUTANTS if args.only in m.name]
     survived = 0
-    print(f"{'mutant':<36} {'result':<9} {'seconds':>7}  first failing test")
-    for mutant in chosen:
-        with tempfile.TemporaryDirectory() as folder:
-            tree = copy_checkout(Path(folder) / "tree")
-            apply(mutant, tree)
-            start = time.perf_counter()
-            caught, first = run_suite(tree, args.tests)
-        survived += not caught
-        result = "caught" if caught else "SURVIVED"
-        print(f"{mutant.name:<36} {result:<9} {time.perf_counter() - start:>7.0f}  {first}", flush=True)
+    with tempfile.TemporaryDirectory() as scratch:
+        clean = prepared(Path(scratch) / "clean", args.tests_from)
+        if args.tests_from and run_suite(clean, args.tests)[0]:  # older tests must pass on this code first
+            raise SystemExit(f"error: the tests of '{args.tests_from}' fail on this code with no mutant")
+        print(f"{'mutant':<36} {'result':<9} {'seconds':>7}  first failing test")
+        for mutant in chosen:
+            with tempfile.TemporaryDirectory() as folder:
+                tree = prepared(Path(folder), args.tests_from)
+                apply(mutant, tree)
+                start = time.perf_counter()
+                caught, first = catch(tree, mutant, args.tests, clean)
+            survived += not caught
+            result = "caught" if caught else "SURVIVED"
+            print(f"{mutant.name:<36} {result:<9} {time.perf_counter() - start:>7.0f}  {first}", flush=True)
     print(f"{len(chosen) - survived} of {len(chosen)} mutants caught")
     return 1 if survived else 0
 

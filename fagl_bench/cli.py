@@ -112,7 +112,7 @@ def table(
     alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
-    by: Annotated[Optional[str], typer.Option(help="'outcome': break attempts down by outcome.")] = None,  # noqa: UP045
+    by: Annotated[Optional[str], typer.Option(help="'outcome': attempts by outcome; 'camera': what camera noise costs.")] = None,  # noqa: UP045, E501
     versus: opt.VersusOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
@@ -130,6 +130,10 @@ def table(
         print_versus(compare(tables.stored_rows(results, seeds, []), versus, summary.objects, alpha), fmt)
     elif by == "outcome":
         print_outcomes(tables.outcomes(tables.stored_rows(results, seeds, []), summary.objects), fmt)
+    elif by == "camera":
+        from fagl_bench.bench import robustness
+
+        typer.echo(robustness.report(tables.stored_rows(results, seeds, []), summary.objects, alpha, fmt))
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

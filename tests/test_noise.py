@@ -3,6 +3,7 @@ seeding, and noisy runs that are as reproducible as clean ones."""
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
@@ -211,3 +212,55 @@ def test_scenes_shows_the_scene_through_the_noisy_camera(tmp_path):
         assert result.exit_code == 0, result.output
     clean, noisy = (cv2.imread(str(tmp_path / m / "depth.png")) for m in ("none", "kinect"))
     assert clean.shape == noisy.shape and not np.array_equal(clean, noisy)
+
+
+def camera_rows(label: str, g: list[int], a: list[float], seeds=3) -> pd.DataFrame:
+    """The same attempts for every seed of the single scenario (ADG a for each success)."""
+    n = len(g)
+    frames = []
+    for seed in range(seeds):
+        frames.append(pd.DataFrame({"label": label, "method": label.split("-")[0].split("@")[0], "scenario": "single",
+                                    "objects": "seen", "seed": seed, "attempt": range(n), "g": np.array(g, bool),
+                                    "adg": np.array(a, float)}))  # fmt: skip
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_the_drop_is_noisy_minus_clean_on_the_same_checkpoints_and_the_recovery_noisy_training_minus_clean():
+    from fagl_bench.bench.robustness import clean_camera, clean_training, drops, recovery
+
+    assert clean_camera("ain-lite-quick-d1@dex") == "ain-lite-quick-d1"
+    assert clean_camera("fagl-lite-quick-d1-dex@kinect (hw)") == "fagl-lite-quick-d1-dex (hw)"
+    assert clean_training("fagl-lite-quick-d1-dex@dex") == "fagl-lite-quick-d1@dex"
+    rows = pd.concat([
+        camera_rows("fagl-lite-quick-d1", [1] * 10, [0.9] * 10),
+        camera_rows("fagl-lite-quick-d1@dex", [1] * 4 + [0] * 6, [0.5] * 10),
+        camera_rows("fagl-lite-quick-d1-dex@dex", [1] * 8 + [0] * 2, [0.5] * 10),
+        camera_rows("ain-lite-quick-d1@kinect", [1] * 10, [0.9] * 10),  # no clean evaluation of ain: left out
+    ])  # fmt: skip
+    drop = drops(rows).set_index("label")
+    assert list(drop.index) == ["fagl-lite-quick-d1@dex"]  # the training through dex has no clean camera here
+    row = drop.loc["fagl-lite-quick-d1@dex"]
+    # GSR 4/10 through dex against 10/10: -0.6; AADG 4 x 0.5 / 10 = 0.2 against 0.9: -0.7
+    assert (row["GSR"], row["GSR against"], row["camera"]) == (0.4, 1.0, "dex")
+    assert row["GSR change"] == pytest.approx(-0.6) and row["AADG change"] == pytest.approx(-0.7)
+    assert row["GSR_hi"] < 0 and row["GSR verdict"] == "worse" and row["seeds"] == "3/3"
+    back = recovery(rows).set_index("label").loc["fagl-lite-quick-d1-dex@dex"]
+    # trained through dex: GSR 8/10 through dex against the clean training's 4/10
+    assert back["against"] == "fagl-lite-quick-d1@dex" and back["GSR change"] == pytest.approx(0.4)
+    assert back["trained through"] == "dex" and back["GSR verdict"] == "better"
+    two = drops(rows[rows["seed"] < 2]).set_index("label").loc["fagl-lite-quick-d1@dex"]
+    assert two["GSR verdict"] == "worse? (2 seeds)"  # a clear gap at 2 seeds is not a finding
+
+
+def test_table_by_camera_reads_the_drop_of_stored_runs(tmp_path):
+    for extra in ([], ["--camera-noise", "kinect"]):
+        args = ["run", "--method", "oracle", "--scenario", "single", "--attempts", "2", "--results", str(tmp_path)]
+        assert CliRunner().invoke(app, [*args, *extra]).exit_code == 0
+    result = CliRunner().invoke(app, ["table", "--by", "camera", "--format", "csv", "--results", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(io.StringIO(result.output))
+    assert list(zip(table["table"], table["label"], table["against"])) == [("drop", "oracle@kinect", "oracle")]
+    assert table.loc[0, "seeds"] == "1/1" and table.loc[0, "GSR verdict"] in ("within noise", "better? (1 seed)",
+                                                                               "worse? (1 seed)")  # fmt: skip
+    printed = CliRunner().invoke(app, ["table", "--by", "camera", "--results", str(tmp_path)]).output
+    assert "| oracle@kinect | oracle | single | 1/1 |" in printed and "no pair of runs to compare" in printed
