@@ -4,13 +4,14 @@ applied to a copy of this checkout, with the fast suite run against the copy.
     python benchmarks/mutants.py                  # every mutant against the fast suite (-x)
     python benchmarks/mutants.py --only depth     # mutants whose name contains 'depth'
     python benchmarks/mutants.py --tests tests/test_grasp_rules.py tests/test_rss.py
-    python benchmarks/mutants.py --tests-from 738662d^   # the table before: that commit's tests
+    python benchmarks/mutants.py --at 738662d^    # the table before: that commit's code and tests
 
 Against the fast suite, each mutant's own test file runs first and the rest only if it survives
-there, so a caught mutant costs seconds and a survivor the whole suite. With --tests-from, the
-older tests run once on the unmutated copy first and must pass. Prints one line per mutant
-(caught or survived, the first failing test, seconds) and exits 1 if any survived. A mutant
-whose text is not found exactly once is an error: the rule moved, and the list here must follow it.
+there, so a caught mutant costs seconds and a survivor the whole suite; a test that fails on the
+unmutated copy too is an error, not a catch. With --at, a mutant whose code is not in that commit
+reads n/a. Prints one line per mutant (caught or survived, the first failing test, seconds) and
+exits 1 if any survived. A mutant whose text is not found exactly once is an error: the rule
+moved, and the list here must follow it.
 """
 
 from __future__ import annotations
@@ -96,12 +97,16 @@ def copy_checkout(into: Path) -> Path:
     return into
 
 
-def apply(mutant: Mutant, tree: Path) -> None:
+def apply(mutant: Mutant, tree: Path, strict: bool = True) -> bool:
+    """Apply the mutant to the copy; False when its text is not there (at an older commit)."""
     path = tree / mutant.path
-    text = path.read_text()
+    text = path.read_text() if path.is_file() else ""
     if text.count(mutant.old) != 1:
+        if not strict and mutant.old not in text:
+            return False
         raise SystemExit(f"error: mutant '{mutant.name}': {mutant.old!r} is not in {mutant.path} exactly once")
     path.write_text(text.replace(mutant.old, mutant.new))
+    return True
 
 
 def run_suite(tree: Path, tests: list[str]) -> tuple[bool, str]:
@@ -128,41 +133,42 @@ def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path) -> tuple[bo
     return caught, first
 
 
-def prepared(folder: Path, tests_from: str) -> Path:
-    """A copy of this checkout; with `tests_from`, its tests/ replaced by that commit's."""
-    tree = copy_checkout(folder / "tree")
-    if tests_from:
-        shutil.rmtree(tree / "tests")
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", tests_from, "tests"], capture_output=True)
-        if archive.returncode:
-            raise SystemExit(f"error: no tests/ at '{tests_from}': {archive.stderr.decode().strip()}")
-        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive.stdout, check=True)
-    return tree
+def prepared(folder: Path, at: str) -> Path:
+    """A copy of this checkout, or with `at` the tree of that commit (the suite as it was then)."""
+    if not at:
+        return copy_checkout(folder / "tree")
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", at], capture_output=True)
+    if archive.returncode:
+        raise SystemExit(f"error: no commit '{at}': {archive.stderr.decode().strip()}")
+    (folder / "tree").mkdir(parents=True)
+    subprocess.run(["tar", "-x", "-C", str(folder / "tree")], input=archive.stdout, check=True)
+    return folder / "tree"
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="", help="Run the mutants whose name contains this text.")
     parser.add_argument("--tests", nargs="*", default=[], help="Test files or ids (default: the fast suite).")
-    parser.add_argument("--tests-from", default="", help="Use the tests/ of this commit (the table before).")
+    parser.add_argument("--at", default="", help="Mutate this commit's tree, run its own tests.")
     args = parser.parse_args()
     chosen = [m for m in MUTANTS if args.only in m.name]
-    survived = 0
+    survived = tried = 0
     with tempfile.TemporaryDirectory() as scratch:
-        clean = prepared(Path(scratch) / "clean", args.tests_from)
-        if args.tests_from and run_suite(clean, args.tests)[0]:  # older tests must pass on this code first
-            raise SystemExit(f"error: the tests of '{args.tests_from}' fail on this code with no mutant")
+        clean = prepared(Path(scratch) / "clean", args.at)
         print(f"{'mutant':<36} {'result':<9} {'seconds':>7}  first failing test")
         for mutant in chosen:
             with tempfile.TemporaryDirectory() as folder:
-                tree = prepared(Path(folder), args.tests_from)
-                apply(mutant, tree)
+                tree = prepared(Path(folder), args.at)
+                if not apply(mutant, tree, strict=not args.at):
+                    print(f"{mutant.name:<36} {'n/a':<9} {'':>7}  (its code is not at {args.at})", flush=True)
+                    continue
                 start = time.perf_counter()
                 caught, first = catch(tree, mutant, args.tests, clean)
+            tried += 1
             survived += not caught
             result = "caught" if caught else "SURVIVED"
             print(f"{mutant.name:<36} {result:<9} {time.perf_counter() - start:>7.0f}  {first}", flush=True)
-    print(f"{len(chosen) - survived} of {len(chosen)} mutants caught")
+    print(f"{tried - survived} of {tried} mutants caught")
     return 1 if survived else 0
 
 

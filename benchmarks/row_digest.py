@@ -6,12 +6,16 @@ compare, to show a refactor left behaviour unchanged.
 
 It drives the command line only (whose flags are stable), so it runs against any commit: put that
 commit's checkout first on PYTHONPATH. Wall-clock columns are left out; everything else must match.
+Every command runs on one torch thread (OMP_NUM_THREADS=1): a learned net's float sums depend on
+the thread count (docs/design.md 4.5), so two digests taken on different counts differ in every
+learned method's rows without any change of code.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -49,6 +53,9 @@ def frame_digest(frame: pd.DataFrame) -> dict:
     return {c: hashlib.sha256(frame[c].to_json().encode()).hexdigest()[:16] for c in frame.columns}
 
 
+ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def collect(out: Path) -> None:
     results = out / "results"
     cli = [sys.executable, "-c", "from fagl_bench.cli import app; app()"]
@@ -57,13 +64,13 @@ def collect(out: Path) -> None:
         if args[0] == "plot":
             extra.append(f"--out={out / 'figures'}")
         print(" ".join(args), flush=True)
-        subprocess.run([*cli, *args, *extra], check=True)
+        subprocess.run([*cli, *args, *extra], check=True, env=ENV)
     digest = {}
     for path in sorted(results.glob("**/*.parquet")):
         digest[str(path.relative_to(results))] = frame_digest(pd.read_parquet(path))
     for path in sorted((out / "figures").glob("*.png")):
         digest[path.name] = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    env = subprocess.run([sys.executable, "-c", ENV_SCRIPT], check=True, capture_output=True, text=True)
+    env = subprocess.run([sys.executable, "-c", ENV_SCRIPT], check=True, capture_output=True, text=True, env=ENV)
     digest["env"] = hashlib.sha256(env.stdout.encode()).hexdigest()[:16]
     (out / "digest.json").write_text(json.dumps(digest, indent=1))
     print(f"{len(digest)} digests in {out / 'digest.json'}")
