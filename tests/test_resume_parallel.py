@@ -78,6 +78,7 @@ def test_two_workers_give_the_serial_rows_and_frames(tmp_path):
         assert grasps[0] == grasps[1]
 
 
+@pytest.mark.slow  # a minute of Ray's start-up, not of the suite's code: CI runs it with the slow tests
 def test_ray_tasks_give_the_serial_rows(tmp_path):
     ray = pytest.importorskip("ray")
     config = EvalConfig("oracle", "single", attempts=6)

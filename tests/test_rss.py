@@ -91,7 +91,10 @@ def test_clean_lift_and_put_back_of_an_isolated_part_has_small_deg(world, execut
     for norm in ("union", DEFAULT_DEG_NORM):  # a grasp that turns the part shows it
         assert sloppy.deg.value(norm) > 2 * clean.deg.value(norm) + 0.01
     label = FeedbackConfig().label(clean)
-    assert label.deg == clean.deg.value(DEFAULT_DEG_NORM) and label.feedback == pytest.approx(1.0 + label.adg_hat)
+    # Eq. 8 over C = {0, 0.25, 0.5, 0.75}: DEG 0 gives A_hat = 1, DEG in (0, 0.25] gives 1 - 0.25; Eq. 9: r + A_hat
+    expected = 1.0 if label.deg == 0.0 else 0.75
+    assert label.deg == clean.deg.value(DEFAULT_DEG_NORM)
+    assert (label.adg_hat, label.feedback) == (expected, 1 + expected)
 
 
 def test_grasped_part_does_not_slip_during_the_lift(world, executor):
