@@ -5,6 +5,7 @@ applied to a copy of this checkout, with the fast suite run against the copy.
     python benchmarks/mutants.py --only depth     # mutants whose name contains 'depth'
     python benchmarks/mutants.py --tests tests/test_grasp_rules.py tests/test_rss.py
     python benchmarks/mutants.py --at 738662d^    # the table before: that commit's code and tests
+    python benchmarks/mutants.py --shard 0/2 & python benchmarks/mutants.py --shard 1/2   # on 2 cores
 
 Against the fast suite, each mutant's own test file runs first and the rest only if it survives
 there, so a caught mutant costs seconds and a survivor the whole suite; a test that fails on the
@@ -150,8 +151,10 @@ def main() -> int:
     parser.add_argument("--only", default="", help="Run the mutants whose name contains this text.")
     parser.add_argument("--tests", nargs="*", default=[], help="Test files or ids (default: the fast suite).")
     parser.add_argument("--at", default="", help="Mutate this commit's tree, run its own tests.")
+    parser.add_argument("--shard", default="0/1", help="K/N: every N-th mutant from the K-th (run N at once).")
     args = parser.parse_args()
-    chosen = [m for m in MUTANTS if args.only in m.name]
+    k, n = (int(v) for v in args.shard.split("/"))
+    chosen = [m for i, m in enumerate(MUTANTS) if args.only in m.name and i % n == k]
     survived = tried = 0
     with tempfile.TemporaryDirectory() as scratch:
         clean = prepared(Path(scratch) / "clean", args.at)
