@@ -124,11 +124,9 @@ def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path) -> tuple[bo
     there, the whole fast suite (a test of the fast suite that fails has caught it either way).
     A test that fails also on `clean`, the unmutated copy, caught nothing: that is an error."""
     target = f"tests/{mutant.target}.py"
-    if not tests and (tree / target).is_file():
-        caught, first = run_suite(tree, [target])
-        if caught:
-            return caught, first
-    caught, first = run_suite(tree, tests)
+    caught, first = run_suite(tree, [target]) if not tests and (tree / target).is_file() else (False, "")
+    if not caught:
+        caught, first = run_suite(tree, tests)
     if caught and first and run_suite(clean, [first])[0]:
         raise SystemExit(f"error: {first} fails with no mutant too; fix it before reading the table")
     return caught, first
