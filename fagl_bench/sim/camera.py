@@ -66,12 +66,9 @@ class Pinhole:
     def _ray_columns(self) -> tuple[np.ndarray, ...]:
         return tuple(np.ascontiguousarray(self._rays_world[:, k]) for k in range(3))
 
-    def points_world(self, depth: np.ndarray) -> np.ndarray:
-        """Back-project a depth image to (H*W, 3) world points (inf where nothing was seen)."""
-        return self._rays_world * depth.reshape(-1, 1) + self.pose[:3, 3].astype(np.float32)
-
     def world_xyz(self, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """`points_world`'s three columns, each contiguous (the same float32 arithmetic, faster)."""
+        """Back-project a depth image to the world x, y and z of its H*W points, three contiguous
+        float32 arrays (inf where nothing was seen)."""
         flat, origin = depth.reshape(-1), self.pose[:3, 3].astype(np.float32)
         x, y, z = (ray * flat + origin[k] for k, ray in enumerate(self._ray_columns))
         return x, y, z
@@ -115,9 +112,6 @@ class Camera:
         depth[buffer >= 1.0] = np.inf  # nothing rendered there
         body = np.asarray(seg, dtype=np.int32).reshape(height, width)
         return Capture(np.ascontiguousarray(rgba[..., :3]), depth.astype(np.float32), body)
-
-    def points_world(self, depth: np.ndarray) -> np.ndarray:
-        return self.pinhole.points_world(depth)
 
     def world_xyz(self, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.pinhole.world_xyz(depth)
