@@ -13,9 +13,8 @@ from __future__ import annotations
 import pandas as pd
 
 from fagl_bench.bench.stats import difference, pooled
-from fagl_bench.bench.tables import md, method_rank, noise_of, published, table_label
+from fagl_bench.bench.tables import md, method_rank, noise_of, published, table_label, without_noise
 from fagl_bench.bench.versus import strata, verdict
-from fagl_bench.sim.noise import NOISE_MODELS
 from fagl_bench.sim.scenes import SCENARIOS
 
 METRICS = ("GSR", "AADG")
@@ -37,8 +36,7 @@ def clean_camera(label: str) -> str:
 def clean_training(label: str) -> str:
     """The training without noise, through the same camera: 'fagl-lite-quick-d1-dex@dex' -> 'fagl-lite-quick-d1@dex'."""
     base, camera, norm = _parts(label)
-    kept = "-".join(p for i, p in enumerate(base.split("-")) if i == 0 or p not in NOISE_MODELS)
-    return kept + (f"@{camera}" if camera else "") + norm
+    return without_noise(base) + (f"@{camera}" if camera else "") + norm
 
 
 def _compare(rows: pd.DataFrame, pairs: list[tuple[str, str]], alpha: float) -> pd.DataFrame:
