@@ -19,10 +19,12 @@ class Observation:
 
     color: np.ndarray
     depth: np.ndarray
+    parts: np.ndarray | None = None  # the part cells as a noisy camera's executor reads them (7.29)
 
     def part_cells(self) -> np.ndarray:
-        """(H, W) the cells that show a part: higher than PART_HEIGHT_M above the tray."""
-        return self.depth > PART_HEIGHT_M
+        """(H, W) the cells that show a part: higher than PART_HEIGHT_M above the tray, or, through
+        a noisy camera, what the executor read (`sim/camera.noisy_part_cells`)."""
+        return self.depth > PART_HEIGHT_M if self.parts is None else self.parts
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from functools import cached_property
 import cv2
 import numpy as np
 
-from fagl_bench.config import CameraConfig, WorkspaceConfig
+from fagl_bench.config import PART_HEIGHT_M, CameraConfig, WorkspaceConfig
 from fagl_bench.sim.bullet import p
 
 
@@ -162,6 +162,22 @@ def median_filtered(capture: Capture, size: int) -> Capture:
     valid = np.isfinite(capture.depth)
     smooth = cv2.medianBlur(np.where(valid, capture.depth, 0).astype(np.float32), size)
     return replace(capture, depth=np.where(valid, smooth, np.inf).astype(np.float32))
+
+
+PART_MIN_CELLS = 20  # 80 mm^2; the smallest part's top view (the dowel pin's) is 180 cells
+
+
+def noisy_part_cells(depth: np.ndarray) -> np.ndarray:
+    """The cells that show a part, read through a noisy camera (docs/design.md 7.29): on the depth
+    heightmap of the median-filtered frame, the cells above PART_HEIGHT_M, opened with a 3 x 3
+    square (a cell of noise standing alone is not a part) and kept where at least PART_MIN_CELLS
+    of them join (8-connected)."""
+    above = (depth > PART_HEIGHT_M).astype(np.uint8)
+    opened = cv2.morphologyEx(above, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    _, label, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= PART_MIN_CELLS
+    keep[0] = False  # the background
+    return keep[label]
 
 
 def _fill_aliasing_holes(maps: list[np.ndarray], seen: np.ndarray) -> None:

@@ -34,7 +34,7 @@ import numpy as np
 from fagl_bench.errors import FaglError
 from fagl_bench.quality import MEDIAN_PX, Jaws, deg
 from fagl_bench.sim.antipodal import mu_min
-from fagl_bench.sim.camera import Camera, Heightmaps, median_filtered, observe, project_heightmaps
+from fagl_bench.sim.camera import Camera, Heightmaps, median_filtered, noisy_part_cells, observe, project_heightmaps
 from fagl_bench.sim.gripper import Gripper, GripperConfig
 from fagl_bench.sim.noise import CameraNoise
 from fagl_bench.sim.world import World
@@ -131,9 +131,12 @@ class RestorativeExecutor:
             self._smooth = maps, project_heightmaps(capture, self.camera, self.world.config.workspace)
         return self._smooth[1]
 
-    @staticmethod
-    def observation(maps: Heightmaps) -> Observation:
-        return Observation(color=maps.color, depth=maps.depth)
+    def observation(self, maps: Heightmaps) -> Observation:
+        """What a method sees of a frame; through a noisy camera, with the part cells read off its
+        median-filtered heightmaps (docs/design.md 7.29). The methods never see those maps."""
+        if not self.noise.on:
+            return Observation(color=maps.color, depth=maps.depth)
+        return Observation(maps.color, maps.depth, noisy_part_cells(self.median_heightmaps(maps).depth))
 
     def grasp_at(self, maps_or_obs, row: int, col: int, angle_index: int, n_angles: int = 18) -> Grasp:
         """The grasp at a heightmap pixel and angle channel: fingertips `grasp_depth` below the
