@@ -133,7 +133,8 @@ def table(
     elif by == "camera":
         from fagl_bench.bench import robustness
 
-        typer.echo(robustness.report(tables.stored_rows(results, seeds, []), summary.objects, alpha, fmt))
+        text = robustness.report(tables.stored_rows(results, seeds, []), summary.objects, alpha, fmt)
+        typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

@@ -259,6 +259,7 @@ def test_table_by_camera_reads_the_drop_of_stored_runs(tmp_path):
     result = CliRunner().invoke(app, ["table", "--by", "camera", "--format", "csv", "--results", str(tmp_path)])
     assert result.exit_code == 0, result.output
     table = pd.read_csv(io.StringIO(result.output))
+    assert result.output.endswith("\n") and not result.output.endswith("\n\n")  # redirected, it is the CSV
     assert list(zip(table["table"], table["label"], table["against"])) == [("drop", "oracle@kinect", "oracle")]
     assert table.loc[0, "seeds"] == "1/1" and table.loc[0, "GSR verdict"] in ("within noise", "better? (1 seed)",
                                                                                "worse? (1 seed)")  # fmt: skip
