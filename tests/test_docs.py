@@ -60,3 +60,35 @@ def test_the_paper_budget_table_is_the_committed_study(study):
     folder = ROOT / "results" / "studies" / study
     tables = {"seen": pd.read_csv(folder / "table_I.csv"), "unseen": pd.read_csv(folder / "table_II.csv")}
     assert check(rows, tables, objects_column=True) == len(rows) * 3 and len(rows) >= 6
+
+
+def test_the_noise_studys_tables_are_what_its_committed_rows_give():
+    # results/studies/noise ships its rows (a results folder, no checkpoints): the committed
+    # robustness table is `table --by camera` over them, not numbers typed in
+    from fagl_bench.bench import robustness
+    from fagl_bench.bench.tables import stored_rows
+
+    folder = ROOT / "results" / "studies" / "noise"
+    rows = stored_rows(folder)
+    assert set(rows["objects"]) == {"seen"} and rows["label"].str.contains("@kinect").any()
+    assert robustness.report(rows, "seen", fmt="csv") == (folder / "robustness.csv").read_text()
+    assert robustness.report(rows, "seen") + "\n" == (folder / "robustness.md").read_text()
+
+
+@pytest.mark.parametrize(("kind", "column"), [("drop", "camera"), ("recovery", "trained through")])
+def test_the_readmes_robustness_tables_are_the_committed_ones(kind, column):
+    readme = (ROOT / "README.md").read_text()
+    table = pd.read_csv(ROOT / "results" / "studies" / "noise" / "robustness.csv")
+    part = table[table["table"] == kind]
+    header = f"| method | {column} | single GSR | scattered GSR | cluttered GSR | seeds |"
+    rows = table_rows(readme, header)
+    assert len(rows) == part["label"].nunique() and rows
+    for method, noise, *cells, seeds in rows:
+        for scenario, cell in zip(SCENARIOS, cells):
+            mine = part["label"].str.split("@").str[0].str.split("-").str[0] == method
+            r = part[mine & (part[column] == noise) & (part["scenario"] == scenario)]
+            assert len(r) == 1, (method, noise, scenario)
+            r = r.iloc[0]
+            change = f"{r['GSR change']:+.2f} [{r['GSR_lo']:+.2f}, {r['GSR_hi']:+.2f}]"
+            assert cell == f"{r['GSR against']:.2f} → {r['GSR']:.2f}: {change}", (method, noise, scenario)
+            assert seeds == r["seeds"].split("/")[0]

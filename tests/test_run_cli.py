@@ -84,8 +84,11 @@ def test_the_shipped_results_folder_opens_and_foreign_files_in_studies_do_not(tm
     from fagl_bench.bench.store import MARKER, ResultsError, ResultStore
 
     shipped = Path(__file__).resolve().parents[1] / "results"
-    tracked = [shipped / "README.md", *sorted((shipped / "studies").rglob("*.md"))]
-    assert len(tracked) > 1  # the README's study tables ship in results/studies/
+    shipped_kinds = (".md", ".csv", ".json", ".parquet")  # tables, and a study's rows with its marker
+    studies = sorted(f for f in (shipped / "studies").rglob("*") if f.is_file() and f.suffix in shipped_kinds)
+    tracked = [shipped / "README.md", *studies]
+    assert any(f.suffix == ".md" for f in studies)  # the README's study tables ship in results/studies/
+    assert any(f.suffix == ".parquet" for f in studies)  # and the noise study's rows
     for path in tracked:
         target = tmp_path / "ok" / path.relative_to(shipped)
         target.parent.mkdir(parents=True, exist_ok=True)

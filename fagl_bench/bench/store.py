@@ -32,7 +32,9 @@ from fagl_bench.errors import FaglError
 MARKER = ".fagl-bench.json"
 STORE_FORMAT = 1
 IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
-STUDY_TABLES = {".md", ".csv", ".json", ".png"}  # what `reproduce` writes under studies/ (and git ships)
+# what `reproduce` writes under studies/, and what git ships there: tables, figures, and the rows
+# (a store's runs, with its marker) that a shipped study stands on
+STUDY_TABLES = {".md", ".csv", ".json", ".png", ".parquet"}
 
 
 class ResultsError(FaglError):
