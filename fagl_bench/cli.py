@@ -146,6 +146,26 @@ def table(
 
 
 @command
+def share(
+    into: Annotated[Path, typer.Option(help="Results folder to copy into (created if missing).")],
+    results: opt.ResultsOption = Path("results"),
+) -> None:
+    """Copy the complete runs' rows and manifests (no checkpoints) into another results folder:
+    one to commit or send, that `table` reads and a study resumes from."""
+    from fagl_bench.bench.store import ResultsError, ResultStore
+
+    shared = ResultStore.open(results, create=False).share(into)
+    typer.echo(f"{len(shared.copied)} runs copied into {into}, {len(shared.present)} there already")
+    if shared.incomplete:
+        typer.echo(f"{len(shared.incomplete)} incomplete runs left out: {', '.join(shared.incomplete)}")
+    if shared.differing:
+        raise ResultsError(
+            f"{len(shared.differing)} runs in {into} hold other rows than {results} and were kept as they were: "
+            f"{', '.join(shared.differing)}"
+        )
+
+
+@command
 def ablate(
     delta: opt.DeltasOption = [],  # noqa: B006
     component: opt.ComponentOption = [],  # noqa: B006

@@ -11,7 +11,8 @@ written by this suite and is refused rather than mixed in. One process writes a 
 is refused with the holder's PID (or waits for it); the operating system frees the lock of a
 process that died, so a stale lock is simply taken over. A file that cannot be read (truncated,
 damaged on disk) is named in one line that says what to do; `table` shows every readable run and
-lists the damaged ones.
+lists the damaged ones. `share` copies the complete runs' rows and manifests, and nothing else, into
+another results folder: one to commit or send, that `table` reads and a study resumes from.
 """
 
 from __future__ import annotations
@@ -110,6 +111,16 @@ def folder_lock(folder: Path, what: str, wait: bool = False) -> Iterator[None]:
 
 
 @dataclass(frozen=True)
+class Shared:
+    """What `ResultStore.share` did, as run ids."""
+
+    copied: list[str]
+    present: list[str]  # complete there already, with the same rows
+    incomplete: list[str]  # left out
+    differing: list[str]  # complete there already with other rows: kept as they were
+
+
+@dataclass(frozen=True)
 class ResultStore:
     root: Path
 
@@ -141,7 +152,7 @@ class ResultStore:
         if not create:
             raise ResultsError(f"{root} holds no fagl-bench results yet")
         writable_folder(root, "--results")
-        _atomic_write_text(marker, json.dumps({"suite": "fagl-bench", "format": STORE_FORMAT}) + "\n")
+        _atomic_write(marker, json.dumps({"suite": "fagl-bench", "format": STORE_FORMAT}) + "\n")
         return ResultStore(root)
 
     def run_dir(self, run_id: str) -> Path:
@@ -166,7 +177,7 @@ class ResultStore:
     def write_manifest(self, run_id: str, manifest: dict) -> None:
         folder = self.run_dir(run_id)
         folder.mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(folder / "manifest.json", json.dumps(manifest, indent=1, default=str) + "\n")
+        _atomic_write(folder / "manifest.json", json.dumps(manifest, indent=1, default=str) + "\n")
 
     def write_rows(self, run_id: str, rows: list[dict]) -> None:
         folder = self.run_dir(run_id)
@@ -185,6 +196,33 @@ class ResultStore:
             return []
         return sorted(p.name for p in folder.iterdir() if (p / "attempts.parquet").exists())
 
+    def share(self, into: Path) -> Shared:
+        """Copy every complete run (rows and manifest; no checkpoints, locks or figures) into the
+        results folder `into`. A run complete there already is never replaced: the same rows are
+        `present`, other rows are kept and named `differing`. Incomplete runs are left out."""
+        into = Path(into)
+        if into.resolve() == self.root.resolve():
+            raise ResultsError(f"--into {into} is the results folder itself")
+        dest = ResultStore.open(into)
+        shared = Shared([], [], [], [])
+        for run in self.runs():
+            manifest = self.manifest(run)
+            if not (manifest and manifest.get("complete")):
+                shared.incomplete.append(run)
+                continue
+            rows = (self.run_dir(run) / "attempts.parquet").read_bytes()
+            there = dest.manifest(run)
+            if there and there.get("complete"):
+                theirs = dest.run_dir(run) / "attempts.parquet"
+                same = theirs.exists() and theirs.read_bytes() == rows
+                (shared.present if same else shared.differing).append(run)
+                continue
+            with dest.lock(run):  # the rows first: a complete manifest always has its rows beside it
+                _atomic_write(dest.run_dir(run) / "attempts.parquet", rows)
+                _atomic_write(dest.run_dir(run) / "manifest.json", (self.run_dir(run) / "manifest.json").read_bytes())
+            shared.copied.append(run)
+        return shared
+
     def all_rows(self, damaged: list[DamagedFile] | None = None) -> pd.DataFrame:
         """The rows of every stored run. A damaged file raises, unless a `damaged` list is given:
         then the readable runs are returned and the damaged ones appended to it."""
@@ -199,7 +237,7 @@ class ResultStore:
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def _atomic_write(path: Path, data: str | bytes) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
+    tmp.write_bytes(data.encode() if isinstance(data, str) else data)
     os.replace(tmp, path)
