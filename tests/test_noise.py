@@ -252,6 +252,18 @@ def test_the_drop_is_noisy_minus_clean_on_the_same_checkpoints_and_the_recovery_
     assert two["GSR verdict"] == "worse? (2 seeds)"  # a clear gap at 2 seeds is not a finding
 
 
+def test_the_drop_compares_the_seeds_both_sides_have():
+    from fagl_bench.bench.robustness import drops
+
+    clean = camera_rows("ain-lite-quick-d1", [1] * 10, [0.9] * 10)
+    clean.loc[clean["seed"] == 1, "g"] = False  # seed 1: 0 of 10 through a perfect camera
+    noisy = camera_rows("ain-lite-quick-d1@dex", [1] * 5 + [0] * 5, [0.5] * 10, seeds=1)  # seed 0 only
+    row = drops(pd.concat([clean, noisy])).set_index("label").loc["ain-lite-quick-d1@dex"]
+    # seed 0 alone: 5/10 against 10/10 (with seeds 0-2 pooled the clean side would read 20/30)
+    assert (row["GSR"], row["GSR against"], row["seeds"]) == (0.5, 1.0, "1/1")
+    assert row["GSR change"] == pytest.approx(-0.5)
+
+
 def test_table_by_camera_reads_the_drop_of_stored_runs(tmp_path):
     for extra in ([], ["--camera-noise", "kinect"]):
         args = ["run", "--method", "oracle", "--scenario", "single", "--attempts", "2", "--results", str(tmp_path)]

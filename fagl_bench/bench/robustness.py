@@ -4,8 +4,9 @@ Drop: every method evaluated through a noisy camera (`<label>@<model>`), per sce
 same checkpoints evaluated through a perfect one (the label without `@<model>`): its GSR and AADG
 through each, and the difference (noisy minus clean) with its stratified interval. Recovery: a
 training through the noise (`-<model>` in the label) against the clean training, both evaluated
-through the same noisy camera. Both sides play the same evaluation scenes of the same seeds, and
-a difference is a finding by the rule of `table --versus` (`bench/versus.verdict`).
+through the same noisy camera. Both sides are compared on the seeds both have (a seed evaluated
+on one side only is left out of both), so they play the same evaluation scenes, and a difference
+is a finding by the rule of `table --versus` (`bench/versus.verdict`).
 """
 
 from __future__ import annotations
@@ -43,8 +44,9 @@ def _compare(rows: pd.DataFrame, pairs: list[tuple[str, str]], alpha: float) -> 
     out = []
     for label, other in pairs:
         for scenario in SCENARIOS:
-            x = strata(rows[(rows["label"] == label) & (rows["scenario"] == scenario)])
-            y = strata(rows[(rows["label"] == other) & (rows["scenario"] == scenario)])
+            mine, theirs = (rows[(rows["label"] == name) & (rows["scenario"] == scenario)] for name in (label, other))
+            both = set(mine["seed"]) & set(theirs["seed"])
+            x, y = (strata(side[side["seed"].isin(both)]) for side in (mine, theirs))
             if not x or not y:
                 continue
             train, camera = noise_of(label)
