@@ -122,7 +122,8 @@ def table(
 
     tables.check_options(fmt, by)
     damaged: list = []
-    summary = tables.stored_table(results, objects, alpha, seeds, damaged)
+    notes: list = []
+    summary = tables.stored_table(results, objects, alpha, seeds, damaged, notes)
     reference = paper_cells(summary.objects) if paper else None
     if versus is not None:
         from fagl_bench.bench.versus import compare
@@ -143,6 +144,8 @@ def table(
         which = {"seen": "Table I", "unseen": "Table II"}.get(summary.objects, "Table")
         summary_table(summary, which, reference, tables.paper_label)
     print_damaged(damaged)
+    for note in notes:  # on stderr, so a Markdown or CSV table stays clean
+        typer.echo(f"note: {note}", err=True)
 
 
 @command

@@ -149,3 +149,21 @@ def test_the_table_iii_key_of_a_label_keeps_what_follows_the_tolerance():
     assert ablation_label("fagl-lite-quick-d0.5") == "fagl-d0.5"
     assert ablation_label("fagl-lite-quick-d2-workspace") == "fagl-d2-workspace"
     assert ablation_label("fagl-lite-quick-d1-dqn.lr=0.0003") == "fagl-d1-dqn.lr=0.0003"  # not at 'dqn'
+
+
+def test_a_label_whose_learned_runs_computed_in_two_precisions_is_noted_on_stderr(tmp_path):
+    s = ResultStore.open(tmp_path)
+    for seed, (fagl, oracle) in enumerate([("bf16", "bf16"), ("float32", "float32"), ("bf16", "float32")]):
+        for method, precision, net in (("fagl", fagl, "lite"), ("oracle", oracle, ""), ("ain", "bf16", "lite")):
+            run = f"{method}__single__seen__seed{seed}"
+            s.write_rows(run, rows(method, seed).assign(run_id=run, net=net).to_dict("records"))
+            s.write_manifest(run, {"run_id": run, "precision": precision})
+    result = runner.invoke(app, ["table", "--results", str(tmp_path), "--format", "csv"])
+    assert result.exit_code == 0, result.output
+    notes = [line for line in result.stderr.splitlines() if line.startswith("note:")]
+    # fagl: seeds 0 and 2 in bf16, seed 1 in float32; the oracle has no net, ain one precision
+    assert notes == [
+        "note: fagl pools runs computed in bf16 (2 runs) and float32 (1 runs): equally valid draws "
+        "(docs/design.md 7.22); FAGL_BENCH_BF16 keeps a study in one precision"
+    ]
+    assert "note:" not in result.stdout  # the CSV stays clean

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from fagl_bench.bench.stats import Attempts, interval
-from fagl_bench.bench.store import ResultStore
+from fagl_bench.bench.store import DamagedFile, ResultStore
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
 from fagl_bench.norms import DEFAULT_DEG_NORM
@@ -220,10 +220,16 @@ def stored_rows(results: Path, seeds: int | None = None, damaged: list | None = 
 
 
 def stored_table(
-    results: Path, objects: str = "seen", alpha: float = 0.5, seeds: int | None = None, damaged: list | None = None
+    results: Path,
+    objects: str = "seen",
+    alpha: float = 0.5,
+    seeds: int | None = None,
+    damaged: list | None = None,
+    notes: list | None = None,
 ) -> SummaryTable:
     """The table of every readable stored run of an object set; an error naming what the folder
-    holds when there is none."""
+    holds when there is none. A `notes` list receives what a reader of the table should know
+    (`mixed_precisions`)."""
     if not 0.0 <= alpha <= 1.0:
         raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
     damaged = [] if damaged is None else damaged
@@ -234,7 +240,33 @@ def stored_table(
         holds = f"it holds runs of {', '.join(repr(s) for s in sets)}" if sets else "it holds no readable run"
         broken = f"; {len(damaged)} damaged: {damaged[0]}" if damaged else ""
         raise FaglError(f"no stored runs for object set '{objects}' in {results}: {holds}{broken}")
+    if notes is not None:
+        notes.extend(mixed_precisions(results, rows[rows["objects"] == summary.objects]))
     return summary
+
+
+def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
+    """One line per table row whose learned runs computed in more than one precision. Such rows
+    pool two equally valid draws (docs/design.md 7.22), which a reader should be told; a run whose
+    manifest is missing or damaged says nothing."""
+    learned = rows[rows["net"].fillna("") != ""] if "net" in rows and len(rows) else rows.iloc[0:0]
+    store = ResultStore.open(results, create=False)
+    precision = {}
+    for run in learned["run_id"].unique() if len(learned) else []:
+        try:
+            precision[run] = (store.manifest(run) or {}).get("precision")
+        except DamagedFile:
+            precision[run] = None
+    lines = []
+    for label, runs in learned.groupby(table_label(learned))["run_id"] if len(learned) else []:
+        counts = pd.Series([precision[run] for run in runs.unique()]).dropna().value_counts().sort_index()
+        if len(counts) > 1:
+            kinds = " and ".join(f"{kind} ({n} runs)" for kind, n in counts.items())
+            lines.append(
+                f"{label} pools runs computed in {kinds}: equally valid draws (docs/design.md 7.22); "
+                "FAGL_BENCH_BF16 keeps a study in one precision"
+            )
+    return lines
 
 
 def stored_set(rows: pd.DataFrame, objects: str) -> str:
