@@ -249,7 +249,8 @@ def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
     """One line per table row whose learned runs computed in more than one precision. Such rows
     pool two equally valid draws (docs/design.md 7.22), which a reader should be told; a run whose
     manifest is missing or damaged says nothing."""
-    learned = rows[rows["net"].fillna("") != ""] if "net" in rows and len(rows) else rows.iloc[0:0]
+    known = {"net", "run_id"} <= set(rows.columns) and len(rows)
+    learned = rows[rows["net"].fillna("") != ""] if known else rows.iloc[0:0]
     store = ResultStore.open(results, create=False)
     precision = {}
     for run in learned["run_id"].unique() if len(learned) else []:
