@@ -249,17 +249,18 @@ def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
     """One line per table row whose learned runs computed in more than one precision. Such rows
     pool two equally valid draws (docs/design.md 7.22), which a reader should be told; a run whose
     manifest is missing or damaged says nothing."""
-    known = {"net", "run_id"} <= set(rows.columns) and len(rows)
-    learned = rows[rows["net"].fillna("") != ""] if known else rows.iloc[0:0]
+    if not {"net", "run_id"} <= set(rows.columns):
+        return []
+    learned = rows[rows["net"].fillna("") != ""]
     store = ResultStore.open(results, create=False)
     precision = {}
-    for run in learned["run_id"].unique() if len(learned) else []:
+    for run in learned["run_id"].unique():
         try:
             precision[run] = (store.manifest(run) or {}).get("precision")
         except DamagedFile:
             precision[run] = None
     lines = []
-    for label, runs in learned.groupby(table_label(learned))["run_id"] if len(learned) else []:
+    for label, runs in learned.groupby(table_label(learned))["run_id"]:
         counts = pd.Series([precision[run] for run in runs.unique()]).dropna().value_counts().sort_index()
         if len(counts) > 1:
             kinds = " and ".join(f"{kind} ({n} runs)" for kind, n in counts.items())
