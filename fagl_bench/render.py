@@ -199,7 +199,7 @@ def print_outcomes(shares, fmt: str) -> None:
 
 
 def outcome_table(shares) -> None:
-    out = Table(title="attempts by outcome (share of each cell's attempts)", box=box.SIMPLE_HEAD)
+    out = Table(title="attempts by outcome (share of each cell's attempts; GSR: g = 1)", box=box.SIMPLE_HEAD)
     for col in ("method", "scenario", *shares.columns):
         out.add_column(col, justify="left" if col in ("method", "scenario") else "right", no_wrap=True)
     for (method, scenario), values in shares.iterrows():

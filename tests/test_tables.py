@@ -39,10 +39,15 @@ def test_cells_pool_seeds_and_carry_n_interval_and_disturbance():
     assert cell["GSR_lo"] < 0.5 < cell["GSR_hi"]
 
 
-def test_outcome_shares_sum_to_one():
-    shares = outcomes(pd.concat([rows(), rows(method="oracle", successes=9)]))
-    assert shares.loc[("oracle", "single"), "success"] == pytest.approx(0.9)
-    assert shares.drop(columns="n").sum(axis=1).to_numpy() == pytest.approx([1.0, 1.0])
+def test_outcome_shares_sum_to_one_and_gsr_stands_beside_them():
+    paper = rows(method="oracle", successes=9)
+    paper.loc[[0, 1], "outcome"] = "multi_pick"  # the paper's rule: two double picks with g = 1
+    shares = outcomes(pd.concat([rows(), paper]))
+    assert shares.loc[("oracle", "single"), "success"] == pytest.approx(0.7)
+    assert shares.loc[("oracle", "single"), "multi_pick"] == pytest.approx(0.2)
+    assert shares.loc[("oracle", "single"), "GSR"] == pytest.approx(0.9)  # 9 of 10 have g = 1
+    assert shares.loc[("random", "single"), "GSR"] == pytest.approx(0.5)
+    assert shares.drop(columns=["n", "GSR"]).sum(axis=1).to_numpy() == pytest.approx([1.0, 1.0])
     assert list(shares.index.get_level_values(0)) == ["random", "oracle"]  # the paper's order, references last
 
 

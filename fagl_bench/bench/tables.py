@@ -94,6 +94,8 @@ def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
     keys = table_label(chosen)
     shares = pd.crosstab([keys, chosen["scenario"]], chosen["outcome"], normalize="index")
     shares = shares.reindex(columns=[o for o in OUTCOMES if o in shares.columns])
+    # g beside the outcomes: under --success paper a multi_pick or lost_on_place may have g = 1 (7.23)
+    shares["GSR"] = chosen["g"].astype(float).groupby([keys, chosen["scenario"]]).mean()
     shares["n"] = chosen.groupby([keys, "scenario"]).size()
     shares.index.names = ["method", "scenario"]
     order = sorted(
