@@ -120,11 +120,11 @@ def test_a_study_under_the_papers_rule_writes_its_own_folder_from_its_own_rows(t
         assert invoke(app, args).exit_code == 0
     folder = outputs.write_outputs(tmp_path, "quick", "lite", seeds=1, success="paper")
     assert folder == tmp_path / "studies" / "quick-paper"
-    table = (folder / "table_I.csv").read_text()
-    assert "oracle-paper" in table and "\nseen,oracle," not in table
+    table = pd.read_csv(folder / "table_I.csv")
+    assert set(table["method"]) == {"oracle-paper"} and set(table["success_rule"]) == {"paper"}
     assert json.loads((folder / "summary.json").read_text())["success_rule"] == "paper"
-    strict = (outputs.write_outputs(tmp_path, "quick", "lite", seeds=1) / "table_I.csv").read_text()
-    assert "\nseen,oracle," in strict and "oracle-paper" not in strict
+    strict = pd.read_csv(outputs.write_outputs(tmp_path, "quick", "lite", seeds=1) / "table_I.csv")
+    assert set(strict["method"]) == {"oracle"} and set(strict["success_rule"]) == {"strict"}
 
 
 def test_reproduce_plans_the_papers_rule_for_every_job(tmp_path):

@@ -37,6 +37,7 @@ def test_cells_pool_seeds_and_carry_n_interval_and_disturbance():
     assert cell["GSR"] == pytest.approx(0.5) and cell["n"] == 20 and cell["seeds"] == 2
     assert cell["AADG"] == pytest.approx(0.3) and cell["disturbance_mm"] == pytest.approx(2.0)
     assert cell["GSR_lo"] < 0.5 < cell["GSR_hi"]
+    assert cell["success_rule"] == "strict"  # rows stored before the column (7.23)
 
 
 def test_outcome_shares_sum_to_one_and_gsr_stands_beside_them():

@@ -43,6 +43,7 @@ def write_outputs(
         object_set_name,
         outcomes,
         published,
+        row_rules,
         stored_set,
         summarize,
         to_csv,
@@ -53,7 +54,7 @@ def write_outputs(
     folder.mkdir(parents=True, exist_ok=True)
     how = dict(success=success, camera_noise=camera_noise, train_noise=train_noise)
     rows = ResultStore.open(results).all_rows()
-    rule = rows["success_rule"].fillna("strict") if "success_rule" in rows else "strict"  # older rows: strict
+    rule = row_rules(rows)
     rows = rows[
         (rows["seed"] < seeds)
         & ((rows["profile"] == profile) | (rows["profile"] == ""))

@@ -31,13 +31,14 @@ WITH_CI = ("GSR", "AADG", "F")
 @dataclass(frozen=True)
 class SummaryTable:
     """Metrics per (method, scenario): `cells[(method, scenario)] = {metric: value}`, with
-    `<metric>_lo` / `<metric>_hi` for the interval, `seeds` and `disturbance_mm`."""
+    `<metric>_lo` / `<metric>_hi` for the interval, `seeds`, `disturbance_mm` and `success_rule`
+    (the one string: 'strict' or 'paper')."""
 
     objects: str
     deg_norms: tuple[str, ...]
     methods: tuple[str, ...]
     scenarios: tuple[str, ...]
-    cells: dict[tuple[str, str], dict[str, float]]
+    cells: dict[tuple[str, str], dict[str, float | str]]
     alpha: float
 
 
@@ -49,6 +50,16 @@ def table_label(rows: pd.DataFrame) -> pd.Series:
         return labels
     other = rows["deg_norm"].fillna(DEFAULT_DEG_NORM) != DEFAULT_DEG_NORM
     return labels.where(~other, labels + " (" + rows["deg_norm"].astype(str) + ")")
+
+
+def row_rules(rows: pd.DataFrame) -> pd.Series:
+    """The rule that set each row's g (docs/design.md 7.23); rows stored before the column read 'strict'."""
+    return rows["success_rule"].fillna("strict") if "success_rule" in rows else pd.Series("strict", index=rows.index)
+
+
+def success_rule(rows: pd.DataFrame) -> str:
+    """The rule of a cell's rows: one, since the rule is in the label a cell is keyed by."""
+    return "/".join(sorted(row_rules(rows).unique()))
 
 
 def published(rows: pd.DataFrame) -> pd.Series:
@@ -76,6 +87,7 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
             "n": float(len(group)),
             "seeds": float(len(np.unique(seeds))),
             "disturbance_mm": float(group["disturbance_mean_mm"].mean()) if "disturbance_mean_mm" in group else np.nan,
+            "success_rule": success_rule(group),
         }
         strata = [Attempts(g[seeds == k], a[seeds == k]) for k in np.unique(seeds)]
         for metric in WITH_CI:
@@ -180,7 +192,8 @@ def to_csv(table: SummaryTable) -> str:
                 "method": method,
                 "scenario": scenario,
                 "deg_norm": "/".join(table.deg_norms),
-                **values,
+                "success_rule": values["success_rule"],
+                **{k: v for k, v in values.items() if k != "success_rule"},
             }
         )
     return pd.DataFrame(records).to_csv(index=False)
