@@ -62,6 +62,25 @@ def test_the_paper_budget_table_is_the_committed_study(study):
     assert check(rows, tables, objects_column=True) == len(rows) * 3 and len(rows) >= 6
 
 
+def test_the_paper_rule_tables_are_the_committed_study():
+    results = (ROOT / "docs" / "results.md").read_text()
+    section = results[results.index("### Under the paper's success rule") :]
+    folder = ROOT / "results" / "studies" / "quick-paper"
+    rows = table_rows(section, "| method | single | scattered | cluttered |")
+    assert check(rows, {"seen": pd.read_csv(folder / "table_I.csv")}, objects_column=False) == 4 * 3
+    header = "| peer | scenario | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
+    for objects, part in zip(("seen", "unseen"), section.split(header)[1:3]):
+        versus = pd.read_csv(folder / f"versus_fagl_{objects}.csv")
+        rows = table_rows(header + part, header)
+        assert len(rows) == len(versus) == 9, objects
+        for row, (_, r) in zip(rows, versus.iterrows()):
+            assert row[:2] == [r["peer"].split("-")[0], r["scenario"]]
+            for cell, metric in zip(row[2:5], ("GSR", "AADG", "AADG|g=1")):
+                assert cell.startswith(f"{r[metric]:+.2f} [{r[metric + '_lo']:+.2f}, {r[metric + '_hi']:+.2f}]"), cell
+                assert ("**" in cell) == (r[f"{metric} verdict"] != "within noise"), cell
+            assert row[5] == f"{r['P(GSR)']:.2f}, {r['P(AADG)']:.2f}"
+
+
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
     # results/studies/noise ships its rows (a results folder, no checkpoints): the committed
     # robustness table is `table --by camera` over them, not numbers typed in
