@@ -71,14 +71,40 @@ def test_the_paper_rule_tables_are_the_committed_study():
     header = "| peer | scenario | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
     for objects, part in zip(("seen", "unseen"), section.split(header)[1:3]):
         versus = pd.read_csv(folder / f"versus_fagl_{objects}.csv")
-        rows = table_rows(header + part, header)
-        assert len(rows) == len(versus) == 9, objects
-        for row, (_, r) in zip(rows, versus.iterrows()):
-            assert row[:2] == [r["peer"].split("-")[0], r["scenario"]]
-            for cell, metric in zip(row[2:5], ("GSR", "AADG", "AADG|g=1")):
-                assert cell.startswith(f"{r[metric]:+.2f} [{r[metric + '_lo']:+.2f}, {r[metric + '_hi']:+.2f}]"), cell
-                assert ("**" in cell) == (r[f"{metric} verdict"] != "within noise"), cell
-            assert row[5] == f"{r['P(GSR)']:.2f}, {r['P(AADG)']:.2f}"
+        check_versus(table_rows(header + part, header), versus.assign(objects=objects), objects_column=False)
+
+
+def check_versus(rows: list[list[str]], versus: pd.DataFrame, objects_column: bool) -> None:
+    """Printed versus rows (peer, [objects,] scenario, three differences, P) against the CSV's."""
+    assert len(rows) == len(versus) >= 6
+    for row, (_, r) in zip(rows, versus.iterrows()):
+        key = [r["peer"].split("-")[0], *([r["objects"]] if objects_column else []), r["scenario"]]
+        assert row[: len(key)] == key
+        for cell, metric in zip(row[len(key) : len(key) + 3], ("GSR", "AADG", "AADG|g=1")):
+            assert cell.startswith(f"{r[metric]:+.2f} [{r[metric + '_lo']:+.2f}, {r[metric + '_hi']:+.2f}]"), cell
+            assert ("**" in cell) == (r[f"{metric} verdict"] != "within noise"), cell
+        assert row[-1] == f"{r['P(GSR)']:.2f}, {r['P(AADG)']:.2f}"
+
+
+def test_the_paper_budget_versus_table_is_the_committed_study():
+    results = (ROOT / "docs" / "results.md").read_text()
+    section = results[results.index("### The paper's budget") :]
+    header = "| peer | objects | scenario | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
+    folder = ROOT / "results" / "studies" / "paper"
+    versus = pd.concat(
+        pd.read_csv(folder / f"versus_fagl_{objects}.csv").assign(objects=objects) for objects in ("seen", "unseen")
+    )
+    check_versus(table_rows(section, header), versus, objects_column=True)
+
+
+@pytest.mark.parametrize("study", ["paper", "quick-paper"])
+def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
+    # these studies ship their rows: Tables I and II are `table` over them, not an older draw
+    from fagl_bench.bench.tables import stored_table, to_csv
+
+    folder = ROOT / "results" / "studies" / study
+    for objects, number in (("seen", "I"), ("unseen", "II")):
+        assert to_csv(stored_table(folder, objects)) == (folder / f"table_{number}.csv").read_text(), objects
 
 
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
