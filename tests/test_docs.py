@@ -97,7 +97,7 @@ def test_the_paper_budget_versus_table_is_the_committed_study():
     check_versus(table_rows(section, header), versus, objects_column=True)
 
 
-@pytest.mark.parametrize("study", ["paper", "quick-paper"])
+@pytest.mark.parametrize("study", ["paper", "quick-paper", "quick-redraw"])
 def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
     # these studies ship their rows: Tables I and II are `table` over them, not an older draw
     from fagl_bench.bench.tables import stored_table, to_csv
