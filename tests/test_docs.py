@@ -71,12 +71,12 @@ def test_the_paper_rule_tables_are_the_committed_study():
     header = "| peer | scenario | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
     for objects, part in zip(("seen", "unseen"), section.split(header)[1:3]):
         versus = pd.read_csv(folder / f"versus_fagl_{objects}.csv")
-        check_versus(table_rows(header + part, header), versus.assign(objects=objects), objects_column=False)
+        check_versus(table_rows(header + part, header), versus, objects_column=False, count=9)
 
 
-def check_versus(rows: list[list[str]], versus: pd.DataFrame, objects_column: bool) -> None:
+def check_versus(rows: list[list[str]], versus: pd.DataFrame, objects_column: bool, count: int) -> None:
     """Printed versus rows (peer, [objects,] scenario, three differences, P) against the CSV's."""
-    assert len(rows) == len(versus) >= 6
+    assert len(rows) == len(versus) == count
     for row, (_, r) in zip(rows, versus.iterrows()):
         key = [r["peer"].split("-")[0], *([r["objects"]] if objects_column else []), r["scenario"]]
         assert row[: len(key)] == key
@@ -94,7 +94,7 @@ def test_the_paper_budget_versus_table_is_the_committed_study():
     versus = pd.concat(
         pd.read_csv(folder / f"versus_fagl_{objects}.csv").assign(objects=objects) for objects in ("seen", "unseen")
     )
-    check_versus(table_rows(section, header), versus, objects_column=True)
+    check_versus(table_rows(section, header), versus, objects_column=True, count=2 * 2 * 3)
 
 
 @pytest.mark.parametrize("study", ["paper", "quick-paper", "quick-redraw"])
