@@ -310,6 +310,9 @@ class FcGqcnnMethod(AffordanceAgent):
             "sample_rng": self.sample_rng.bit_generator.state,
         }
 
+    def acting_nets(self) -> dict[str, torch.nn.Module]:
+        return {"net": self.net}
+
     def restore_learner(self, state: dict) -> None:
         self.net.load_state_dict(state["net"])
         self.optimizer.load_state_dict(state["optimizer"])

@@ -63,11 +63,14 @@ def run(
     save_captures: opt.SaveCapturesOption = False,
     camera_noise: opt.CameraNoiseOption = "none",
     train_noise: opt.TrainNoiseOption = "none",
+    retrain: opt.RetrainOption = False,
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
-    A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed),
-    trained first if there is none. An interrupted run resumes after the last scene it finished.
+    A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed);
+    where the results folder has none, from the published network of that run (`fagl-bench
+    networks`), and trained first if neither exists. An interrupted run resumes after the last
+    scene it finished.
     """
     from fagl_bench import door
 
@@ -75,7 +78,7 @@ def run(
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
     options.update(success=success, camera_noise=camera_noise, train_noise=train_noise)
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
-        _run(config, results, force, workers, ray, wait, device, save_captures)
+        _run(config, results, force, workers, ray, wait, device, save_captures, retrain)
 
 
 @command
@@ -93,14 +96,19 @@ def demo(
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run(config, results: Path, force=False, workers=1, ray=None, wait=False, device="auto", captures=False) -> None:
+def _run(
+    config, results: Path, force=False, workers=1, ray=None, wait=False, device="auto", captures=False, retrain=False
+) -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
-    from fagl_bench.bench.run import check_run, run_benchmark
-    from fagl_bench.render import print_run, run_progress
+    from fagl_bench.bench.run import check_run, published_for, run_benchmark
+    from fagl_bench.render import print_published, print_run, run_progress
 
     check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
+    print_published(published_for(config, results, retrain))
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device, captures)
+        result = run_benchmark(
+            config, results, force, advance, trained, workers, ray, wait, device, captures, retrain=retrain
+        )
     print_run(result, config, captures)
 
 
@@ -152,13 +160,22 @@ def table(
 def share(
     into: Annotated[Path, typer.Option(help="Results folder to copy into (created if missing).")],
     results: opt.ResultsOption = Path("results"),
+    networks: Annotated[
+        bool, typer.Option(help="Also publish every trained run's weights and card into INTO/networks/.")
+    ] = False,
 ) -> None:
     """Copy the complete runs' rows and manifests (no checkpoints) into another results folder:
-    one to commit or send, that `table` reads and a study resumes from."""
+    one to commit or send, that `table` reads and a study resumes from; with --networks, the
+    trained runs' published networks too (weights only, sealed)."""
     from fagl_bench.bench.store import ResultsError, ResultStore
 
     shared = ResultStore.open(results, create=False).share(into)
     typer.echo(f"{len(shared.copied)} runs copied into {into}, {len(shared.present)} there already")
+    if networks:
+        from fagl_bench.bench.publish import publish_new
+
+        published, there = publish_new(results, into)
+        typer.echo(f"{len(published)} networks published into {into / 'networks'}, {len(there)} there already")
     if shared.incomplete:
         typer.echo(f"{len(shared.incomplete)} incomplete runs left out: {', '.join(shared.incomplete)}")
     if shared.differing:
@@ -325,5 +342,8 @@ def train(
         raise typer.Exit(code=130) from None
 
 
-for inspect in (cli_inspect.objects, cli_inspect.scenes, cli_inspect.methods, cli_inspect.latency, cli_inspect.quality):
+for inspect in (
+    cli_inspect.objects, cli_inspect.scenes, cli_inspect.methods, cli_inspect.networks, cli_inspect.latency,
+    cli_inspect.quality,
+):  # fmt: skip
     command(inspect)

@@ -23,7 +23,7 @@ def objects(
     fit_gripper: opt.FitOption = False,
 ) -> None:
     """List the kinds of an object set with their size and mass."""
-    from fagl_bench.render import print_objects
+    from fagl_bench.render_inspect import print_objects
     from fagl_bench.sim.objects import load_object_set
 
     print_objects(load_object_set(objects, fit_gripper=fit_gripper), as_json)
@@ -40,7 +40,7 @@ def scenes(
 ) -> None:
     """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
     from fagl_bench.bench.snapshot import snapshot_scene
-    from fagl_bench.render import print_scene
+    from fagl_bench.render_inspect import print_scene
 
     print_scene(snapshot_scene(scenario, objects, seed, out, fit_gripper, camera_noise), seed, preview)
 
@@ -51,9 +51,20 @@ def methods(
     """List the registered methods (plugins included, with the distribution each comes from): what
     they see and what their samples are labelled with."""
     from fagl_bench import registry
-    from fagl_bench.render import print_methods
+    from fagl_bench.render_inspect import print_methods
 
     print_methods(registry.methods().values(), None if config is None else registry.method_spec(config))
+
+
+def networks(
+    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON list instead of a table.")] = False,
+) -> None:
+    """List the published networks (method, study, budget, rule, camera, seed, size, SHA-256): the
+    trained runs that `run`, `ablate` and `reproduce` evaluate without training."""
+    from fagl_bench.bench.networks import listing, published
+    from fagl_bench.render_inspect import print_networks
+
+    print_networks(listing(published()), as_json)
 
 
 def latency(
@@ -64,7 +75,7 @@ def latency(
 ) -> None:
     """Median and p90 milliseconds per decision (observation in, grasp out)."""
     from fagl_bench.bench.latency import measure_latency
-    from fagl_bench.render import print_latency
+    from fagl_bench.render_inspect import print_latency
 
     print_latency(method, measure_latency(method, net=net, calls=calls, device=device))
 

@@ -78,6 +78,13 @@ SuccessOption = Annotated[
 WaitOption = Annotated[
     bool, typer.Option(help="If another process is writing the same run, wait for it instead of stopping.")
 ]
+RetrainOption = Annotated[
+    bool,
+    typer.Option(
+        help="Train your own network even where a published one matches the run (fagl-bench networks); "
+        "with --force to replace rows already stored."
+    ),
+]
 InputsOption = Annotated[
     Optional[str],  # noqa: UP045
     typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; --set inputs=...)."),

@@ -189,7 +189,9 @@ class SceneRunner:
         self.world = world or World(DEFAULT_WORLD)
         self.camera = Camera(self.world.config.camera)
         self.executor = RestorativeExecutor(self.world, self.camera, config=config.rss, noise=config.camera_noise)
-        self.method = method or config.spec.make(config.seed, world=self.world)
+        # `is None`, not `or`: a method may define __len__ (FC-GQ-CNN's sample count), and one
+        # loaded from weights alone holds no samples, which `or` would read as no method at all
+        self.method = method if method is not None else config.spec.make(config.seed, world=self.world)
 
     def play(
         self, scene_seed: int, cap: int, first_index: int = 0, on_attempt: Callable[[dict], None] | None = None

@@ -60,8 +60,10 @@ def run_benchmark(
     wait: bool = False,
     device: str = "cpu",
     save_captures: bool = False,
+    retrain: bool = False,
 ) -> RunResult:
-    """Evaluate (training a learned method first if it has no checkpoint) and store the rows.
+    """Evaluate (training a learned method first if it has no checkpoint and no published
+    network matches it, or with `retrain`) and store the rows.
 
     A complete run with the same configuration is not run again (unless `force`); an interrupted
     one resumes after the last scene it finished, so it ends with exactly the planned attempts,
@@ -74,11 +76,34 @@ def run_benchmark(
     device = resolve_device(device)
     store = ResultStore.open(results)
     with store.lock(config.run_id, wait):
-        options = (on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures)
+        options = (on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures, retrain)
         return _run_locked(config, store, force, *options)
 
 
-def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures):
+def published_for(config: EvalConfig, results: Path, retrain: bool = False):
+    """The published network this run will evaluate (bench/networks.py), or None: a method that
+    does not learn, a results folder with its own checkpoint, `retrain`, or none published."""
+    if not config.learned:
+        return None
+    from fagl_bench.bench.train import published_source
+
+    return published_source(results, config.train_config(), retrain)
+
+
+def trained_by(config: EvalConfig, network) -> dict:
+    """What a learned run's manifest says of the networks it evaluated: its own checkpoint, or a
+    published network (study, file, SHA-256)."""
+    if not config.learned:
+        return {}
+    if network is None:
+        return {"network": {"source": "checkpoint"}}
+    source = {"source": "published", "study": network.study, "file": network.describe()}
+    return {"network": {**source, "sha256": network.seal["sha256"], "run_id": network.run_id}}
+
+
+def _run_locked(
+    config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures, retrain
+):
     results, run_id = store.root, config.run_id
     previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
@@ -99,19 +124,21 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
             return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
         done = _finished_scenes(store, run_id, previous)
     start = time.perf_counter()
-    method = None
+    method, network = None, None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
         from fagl_bench.bench.train import has_checkpoint, load_trained, train
 
         train_config = config.train_config()
-        if not has_checkpoint(results, train_config):
+        network = published_for(config, results, retrain)
+        if network is None and not has_checkpoint(results, train_config):
             collectors = 1 if ray_address else config.spec.training_workers(workers)
             train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=wait, device=device)
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config, device)
+    source = trained_by(config, network)
     scenes_done = sorted({int(r["scene_seed"]) for r in done})
     store.write_rows(run_id, done)
-    store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device))
+    store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device) | source)
     rows: list[dict] = list(done)
     captures = store.run_dir(run_id) / capture_log.FOLDER if save_captures else None
     if captures and not done:  # a run played from its first scene: no frame of an earlier one is kept
@@ -128,7 +155,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
     def scene_finished(scene_seed: int, _rows: list[dict]) -> None:
         scenes_done.append(scene_seed)
         wall = time.perf_counter() - start
-        store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, device))
+        store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, device) | source)
 
     if workers == 1 and not ray_address:
         evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done, captures=captures)
@@ -139,7 +166,7 @@ def _run_locked(config, store, force, on_attempt, on_train_grasp, workers, ray_a
     if captures:
         capture_log.finish(captures)
     wall = time.perf_counter() - start
-    store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, device))
+    store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, device) | source)
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
 
 

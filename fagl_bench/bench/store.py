@@ -33,9 +33,9 @@ from fagl_bench.errors import FaglError
 MARKER = ".fagl-bench.json"
 STORE_FORMAT = 1
 IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
-# what `reproduce` writes under studies/, and what git ships there: tables, figures, and the rows
-# (a store's runs, with its marker) that a shipped study stands on
-STUDY_TABLES = {".md", ".csv", ".json", ".png", ".parquet"}
+# what `reproduce` writes under studies/, and what git ships there: tables, figures, the rows
+# (a store's runs, with its marker) and the published networks (bench/networks.py) of a study
+STUDY_TABLES = {".md", ".csv", ".json", ".png", ".parquet", ".safetensors"}
 
 
 class ResultsError(FaglError):

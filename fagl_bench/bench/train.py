@@ -21,6 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench import __version__
+from fagl_bench.bench import networks
 from fagl_bench.bench.collect import Collectors
 from fagl_bench.bench.episode import PROTOCOL, Episode
 from fagl_bench.bench.evaluate import method_record
@@ -107,7 +108,7 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
     log_rows: list[dict] = []
     if latest.exists():
         meta = method.load(latest)
-        _check_meta(meta, config)
+        check_meta(meta, config)
         if offline and "scene_offset" not in meta:
             raise FaglError(
                 f"{latest} was written by an earlier version, whose training scenes are not "
@@ -274,7 +275,7 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
     method.save(path, meta)
 
 
-def _check_meta(meta: dict, config: TrainConfig) -> None:
+def check_meta(meta: dict, config: TrainConfig) -> None:
     if meta.get("version") != __version__:  # the world or the learner changed: its rows would not be ours
         raise FaglError(
             f"the checkpoint of {config.run_id} was written by fagl-bench {meta.get('version', 'before 0.3.0')} "
@@ -290,11 +291,28 @@ def _check_meta(meta: dict, config: TrainConfig) -> None:
 
 
 def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
-    """The trained method for this configuration, from its final checkpoint, on `device`."""
+    """The trained method for this configuration on `device`: from its final checkpoint in
+    `results`, or, when there is none, from the published network of this run (bench/networks.py)."""
     method = config.build(device=device)
-    meta = method.load(final_checkpoint(results, config))
-    _check_meta(meta, config)
+    final = final_checkpoint(results, config)
+    network = None if final.exists() else networks.find(config)
+    if network is not None:
+        networks.load_into(network, method)
+        return method
+    meta = method.load(final)
+    check_meta(meta, config)
     return method
+
+
+def published_source(results: Path, config: TrainConfig, retrain: bool = False) -> networks.Network | None:
+    """The published network a run of `config` evaluates: None when the results folder has a
+    checkpoint of its own, with `retrain`, or when none is published for it."""
+    if retrain or has_checkpoint(results, config):
+        return None
+    network = networks.find(config)
+    if network is not None:
+        networks.check_sealed(network)  # a damaged one is refused here, before anything is said or run
+    return network
 
 
 def has_checkpoint(results: Path, config: TrainConfig) -> bool:

@@ -6,8 +6,10 @@ tried on a visibly unchanged scene), and while training takes a uniform random g
 probability epsilon = max(start * decay^t, min). With `grasp_on_parts` (`--explore parts`, the
 default) every grasp, random or greedy, lands on a cell that shows a part; without it (the
 paper's `workspace`) anywhere in the workspace. Its checkpoint holds its config, its learner
-state and the position of its random stream, so a resumed run continues exactly. Subclasses
-provide `affordance`, `record`, `update`, `learner_state` and `restore_learner`.
+state and the position of its random stream, so a resumed run continues exactly; its `weights`
+are what acting greedily needs and nothing else (the published networks, bench/networks.py).
+Subclasses provide `affordance`, `record`, `update`, `learner_state`, `restore_learner` and
+`acting_nets`.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from fagl_bench.learning.checkpoint import load_checkpoint, save_checkpoint
 from fagl_bench.methods import N_ANGLES, MethodContext, RetryMemory
@@ -99,6 +102,34 @@ class AffordanceAgent:
         self.grasps_seen = int(state["grasps_seen"])
         self.rng.bit_generator.state = state["rng"]
 
+    def acting_nets(self) -> dict[str, torch.nn.Module]:
+        """The networks greedy acting runs, by name: all an evaluation needs of a trained run."""
+        raise NotImplementedError
+
+    def weights(self) -> dict[str, torch.Tensor]:
+        """The acting networks' parameters and buffers, flat (`<net>.<tensor>`), contiguous and
+        on the CPU: no optimizer, replay or random-stream state."""
+        return {
+            f"{name}.{key}": tensor.detach().cpu().contiguous()
+            for name, net in self.acting_nets().items()
+            for key, tensor in net.state_dict().items()
+        }
+
+    def load_weights(self, weights: dict[str, torch.Tensor]) -> None:
+        """Set the acting networks from `weights` (as `weights()` gives them); every tensor must
+        be there and nothing else (a ValueError naming what differs)."""
+        nets = self.acting_nets()
+        wanted = {f"{name}.{key}" for name, net in nets.items() for key in net.state_dict()}
+        if set(weights) != wanted:
+            missing, extra = sorted(wanted - set(weights)), sorted(set(weights) - wanted)
+            raise ValueError(f"the weights do not fit {self.name}: missing {missing[:3]}, unexpected {extra[:3]}")
+        for name, net in nets.items():
+            net.load_state_dict({k[len(name) + 1 :]: v for k, v in weights.items() if k.startswith(f"{name}.")})
+        self.after_weights()
+
+    def after_weights(self) -> None:
+        """What follows setting the acting networks (a learner with a copy of them syncs it)."""
+
     def save(self, path: Path, meta: dict | None = None) -> None:
         save_checkpoint(path, self.name, asdict(self.config), self.state(), meta or {})
 
@@ -126,6 +157,9 @@ class ReplayNetAgent(AffordanceAgent):
             "updates": self.updates,
             "replay_rng": self.replay_rng.bit_generator.state,
         }
+
+    def acting_nets(self) -> dict[str, torch.nn.Module]:
+        return {"net": self.net}
 
     def restore_learner(self, state: dict) -> None:
         self.net.load_state_dict(state["net"])

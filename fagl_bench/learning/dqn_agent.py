@@ -78,6 +78,12 @@ class DqnAgent(AffordanceAgent):
     def learner_state(self) -> dict:
         return {"dqn": self.dqn.state_dict(), "replay": self.replay.state_dict()}
 
+    def acting_nets(self) -> dict[str, torch.nn.Module]:
+        return {"online": self.dqn.online}  # greedy acting reads the online net alone
+
+    def after_weights(self) -> None:
+        self.dqn.target.load_state_dict(self.dqn.online.state_dict())
+
     def restore_learner(self, state: dict) -> None:
         self.dqn.load_state_dict(state["dqn"])
         self.replay.load_state_dict(state["replay"])

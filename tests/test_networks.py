@@ -1,0 +1,226 @@
+"""Published networks (bench/networks.py): weights only, sealed, loaded without running code, and
+evaluated to exactly the rows their own checkpoint gives."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+
+import pandas as pd
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from fagl_bench.bench import networks
+from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig
+from fagl_bench.bench.profiles import TrainConfig
+from fagl_bench.bench.publish import publish_new
+from fagl_bench.bench.run import run_benchmark
+from fagl_bench.bench.train import train
+from fagl_bench.cli import app
+
+from .test_cli import assert_one_line_error
+
+runner = CliRunner()
+ATTEMPTS = {"fagl": 3, "fcgqcnn": 2}  # FC-GQ-CNN's decisions take seconds each
+# a DQN learner (online net channels-last, target net copied) and a crop classifier
+TRAININGS = {"fagl": TrainConfig("fagl", "smoke", grasps=2), "fcgqcnn": TrainConfig("fcgqcnn", "smoke", grasps=6)}
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def rows_of(result) -> pd.DataFrame:
+    return result.rows.drop(columns=list(TIMING_COLUMNS)).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """Two smoke trainings in a results folder of their own, published into a study 'mini'."""
+    results = tmp_path_factory.mktemp("own")
+    for config in TRAININGS.values():
+        train(config, results)
+    studies = tmp_path_factory.mktemp("studies")
+    written, there = publish_new(results, studies / "mini")
+    assert len(written) == 2 and there == []
+    return results, studies
+
+
+@pytest.fixture
+def studies(trained, monkeypatch, tmp_path):
+    """The published networks of `trained`, copied, as the only studies there are."""
+    import shutil
+
+    copy = tmp_path / "studies"
+    shutil.copytree(trained[1], copy)
+    monkeypatch.setattr(networks, "STUDIES", copy)
+    return copy
+
+
+def weights_file(studies, method: str):
+    return studies / "mini" / "networks" / f"{TRAININGS[method].run_id}.safetensors"
+
+
+@pytest.mark.parametrize("method", sorted(TRAININGS))
+def test_a_published_network_gives_the_rows_of_its_own_checkpoint(trained, studies, tmp_path, method):
+    own, _ = trained
+    train_config = TRAININGS[method]
+    # the run evaluated is the one trained: same run id through the evaluation's training config
+    config = _with_grasps(EvalConfig(method, "single", attempts=ATTEMPTS[method], profile="smoke"), train_config)
+    from_checkpoint = run_benchmark(config, own)
+    fresh = tmp_path / "fresh"
+    from_network = run_benchmark(config, fresh)
+    assert not (fresh / "checkpoints").exists()  # nothing was trained
+    pd.testing.assert_frame_equal(rows_of(from_network), rows_of(from_checkpoint))
+    manifest = json.loads((from_network.folder / "manifest.json").read_text())
+    sealed = hashlib.sha256(weights_file(studies, method).read_bytes()).hexdigest()
+    assert manifest["network"] == {
+        "source": "published",
+        "study": "mini",
+        "file": f"mini/networks/{train_config.run_id}.safetensors",
+        "sha256": sealed,
+        "run_id": train_config.run_id,
+    }
+    own_manifest = json.loads((from_checkpoint.folder / "manifest.json").read_text())
+    assert own_manifest["network"] == {"source": "checkpoint"}
+
+
+def _with_grasps(config: EvalConfig, train_config: TrainConfig) -> EvalConfig:
+    """The evaluation of a training with a --grasps budget: the CLI has no such evaluation, so the
+    tests point the evaluation's training config at it."""
+
+    class Evaluating(EvalConfig):
+        def train_config(self):
+            return train_config
+
+    return Evaluating(config.method, config.scenario, attempts=config.attempts, profile=config.profile)
+
+
+def test_a_card_holds_the_run_its_training_and_the_seal(studies):
+    path = weights_file(studies, "fcgqcnn")
+    card = json.loads(path.with_suffix(".json").read_text())
+    assert card["run_id"] == "fcgqcnn__smoke_6__lite__delta1__seed0"
+    assert card["train_config"]["seed"] == 0 and card["train_config"]["grasps"] == 6
+    assert card["method_config"]["name"] == "fcgqcnn" and "lr" in card["method_config"]["config"]
+    assert card["training"]["grasps"] == card["training"]["budget"] == 12  # 6 on blocks, 6 on seen parts
+    assert card["weights"]["bytes"] == path.stat().st_size
+    assert card["weights"]["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    # weights only: GQ-CNN's six convolutions' weight and bias, no optimizer, replay or stream
+    assert card["weights"]["tensors"] == 12 and card["weights"]["dtype"] == ["float32"]
+
+
+def test_networks_lists_what_is_published(studies):
+    result = invoke("networks", "--json")
+    assert result.exit_code == 0, result.output
+    listed = {row["run_id"]: row for row in json.loads(result.output)}
+    assert set(listed) == {c.run_id for c in TRAININGS.values()}
+    row = listed[TRAININGS["fagl"].run_id]
+    path = weights_file(studies, "fagl")
+    assert (row["method"], row["study"], row["profile"], row["success"], row["camera"], row["seed"]) == (
+        "fagl", "mini", "smoke", "strict", "none", 0,
+    )  # fmt: skip
+    assert row["bytes"] == path.stat().st_size and row["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_a_network_is_found_only_for_its_exact_training(studies):
+    config = TRAININGS["fcgqcnn"]
+    assert networks.find(config).run_id == config.run_id
+    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, checkpoint_every=7)) is not None  # not the run
+    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, seed=1)) is None
+    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, success="paper")) is None
+    card = weights_file(studies, "fcgqcnn").with_suffix(".json")
+    data = json.loads(card.read_text())
+    card.write_text(json.dumps({**data, "version": "0.0.1"}))  # another result version: its rows would not be ours
+    assert networks.find(config) is None
+
+
+class Payload:
+    """Unpickling this creates a file: what a malicious checkpoint would do instead."""
+
+    def __init__(self, path):
+        self.path = str(path)
+
+    def __reduce__(self):
+        return (open, (self.path, "w"))
+
+
+def test_a_file_carrying_a_pickle_payload_is_refused_and_runs_nothing(studies, tmp_path):
+    sentinel = tmp_path / "ran"
+    evil = pickle.dumps({"online.weight": Payload(sentinel)})
+    pickle.loads(evil)  # the payload is live: unpickled, it runs
+    assert sentinel.exists()
+    sentinel.unlink()
+    path = weights_file(studies, "fcgqcnn")
+    torch.save({"net.w": Payload(sentinel)}, path)  # a torch (pickle) file where the weights were
+    _reseal(path)  # sealed as if published so: the seal passes, the format must refuse it
+    network = networks.find(TRAININGS["fcgqcnn"])
+    with pytest.raises(networks.NetworkError, match="is not a safetensors file"):
+        networks.read_weights(network)
+    assert not sentinel.exists()
+
+
+def _reseal(path):
+    card = path.with_suffix(".json")
+    data = json.loads(card.read_text())
+    data["weights"].update(bytes=path.stat().st_size, sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+    card.write_text(json.dumps(data))
+
+
+def test_a_tampered_or_truncated_network_is_refused_in_one_line(studies, tmp_path):
+    path = weights_file(studies, "fagl")
+    data = bytearray(path.read_bytes())
+    network = networks.find(TRAININGS["fagl"])
+    data[-1] ^= 0x01  # one bit of one weight
+    path.write_bytes(bytes(data))
+    with pytest.raises(networks.NetworkError, match="its SHA-256 is not its card's"):
+        networks.read_weights(network)
+    path.write_bytes(bytes(data[:-100]))
+    with pytest.raises(networks.NetworkError, match=f"{len(data) - 100} bytes, its card says {len(data)}"):
+        networks.read_weights(network)
+    # through the command line, for a run the CLI can name (the smoke profile's own budget): one
+    # line, before anything is said of evaluating it, and nothing trained or stored
+    _publish_as(path, TrainConfig("fagl", "smoke"))
+    results = tmp_path / "r"
+    assert_one_line_error(invoke(*CLI_RUN, "--results", results), f"is damaged ({len(data) - 100} bytes")
+    assert not (results / "checkpoints").exists() and not (results / "runs").exists()
+
+
+CLI_RUN = ["run", "--method", "fagl", "--profile", "smoke", "--attempts", 1]
+
+
+def _publish_as(path, config: TrainConfig) -> None:
+    """Copy a network and its card under another run id, one the CLI reaches."""
+    card = json.loads(path.with_suffix(".json").read_text())
+    card.update(run_id=config.run_id, train_config=json.loads(json.dumps(config.identity())))
+    target = path.with_name(f"{config.run_id}.safetensors")
+    target.write_bytes(path.read_bytes())
+    target.with_suffix(".json").write_text(json.dumps(card))
+
+
+def test_run_says_which_network_it_evaluates(studies, tmp_path):
+    config = TrainConfig("fagl", "smoke")
+    _publish_as(weights_file(studies, "fagl"), config)
+    results = tmp_path / "r"
+    result = invoke(*CLI_RUN, "--results", results)
+    assert result.exit_code == 0, result.output
+    line = f"evaluating the published network mini/networks/{config.run_id}.safetensors (trained in study 'mini')"
+    assert result.output.splitlines()[0] == f"{line}; --retrain trains your own"
+    assert not (results / "checkpoints").exists()
+
+
+def test_retrain_trains_its_own_where_a_network_is_published(studies, tmp_path):
+    train_config = TRAININGS["fagl"]
+    config = _with_grasps(EvalConfig("fagl", "single", attempts=1, profile="smoke"), train_config)
+    result = run_benchmark(config, tmp_path, retrain=True)
+    assert (tmp_path / "checkpoints" / train_config.run_id / "final.pt").exists()
+    assert json.loads((result.folder / "manifest.json").read_text())["network"] == {"source": "checkpoint"}
+
+
+def test_a_published_network_is_never_replaced(trained, studies):
+    own, _ = trained
+    with pytest.raises(networks.NetworkError, match="is published already"):
+        from fagl_bench.bench.publish import publish_trained
+
+        publish_trained(own, TRAININGS["fagl"], studies / "mini")
