@@ -67,10 +67,9 @@ def run(
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
 
-    A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed);
-    where the results folder has none, from the published network of that run (`fagl-bench
-    networks`), and trained first if neither exists. An interrupted run resumes after the last
-    scene it finished.
+    A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed),
+    else the published network of that run (`fagl-bench networks`), else trained first. An
+    interrupted run resumes after the last scene it finished.
     """
     from fagl_bench import door
 
@@ -122,6 +121,7 @@ def table(
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
     by: Annotated[Optional[str], typer.Option(help="'outcome': attempts by outcome; 'camera': what camera noise costs.")] = None,  # noqa: UP045, E501
     versus: opt.VersusOption = None,
+    against: opt.AgainstOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.bench import tables
@@ -131,18 +131,24 @@ def table(
     tables.check_options(fmt, by)
     damaged: list = []
     notes: list = []
-    summary = tables.stored_table(results, objects, alpha, seeds, damaged, notes)
+    if against is not None:
+        from fagl_bench.bench.against import rows_against
+
+        rows = rows_against(results, against, seeds, damaged)
+    else:
+        rows = tables.stored_rows(results, seeds, damaged)
+    summary = tables.stored_table(results, objects, alpha, seeds, damaged, notes, rows=rows)
     reference = paper_cells(summary.objects) if paper else None
     if versus is not None:
         from fagl_bench.bench.versus import compare
 
-        print_versus(compare(tables.stored_rows(results, seeds, []), versus, summary.objects, alpha), fmt)
+        print_versus(compare(rows, versus, summary.objects, alpha), fmt)
     elif by == "outcome":
-        print_outcomes(tables.outcomes(tables.stored_rows(results, seeds, []), summary.objects), fmt)
+        print_outcomes(tables.outcomes(rows, summary.objects), fmt)
     elif by == "camera":
         from fagl_bench.bench import robustness
 
-        text = robustness.report(tables.stored_rows(results, seeds, []), summary.objects, alpha, fmt)
+        text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
@@ -160,9 +166,7 @@ def table(
 def share(
     into: Annotated[Path, typer.Option(help="Results folder to copy into (created if missing).")],
     results: opt.ResultsOption = Path("results"),
-    networks: Annotated[
-        bool, typer.Option(help="Also publish every trained run's weights and card into INTO/networks/.")
-    ] = False,
+    networks: opt.PublishOption = False,
 ) -> None:
     """Copy the complete runs' rows and manifests (no checkpoints) into another results folder:
     one to commit or send, that `table` reads and a study resumes from; with --networks, the
@@ -342,8 +346,5 @@ def train(
         raise typer.Exit(code=130) from None
 
 
-for inspect in (
-    cli_inspect.objects, cli_inspect.scenes, cli_inspect.methods, cli_inspect.networks, cli_inspect.latency,
-    cli_inspect.quality,
-):  # fmt: skip
+for inspect in cli_inspect.COMMANDS:
     command(inspect)

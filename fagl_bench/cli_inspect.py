@@ -119,3 +119,6 @@ def quality(
     typer.echo(f"ADG:   A = {label.adg:.4f} ({label.deg_norm})  A_hat = {label.adg_hat:.4f}  "
                f"feedback R = {label.feedback:.4f} (g = {g}, delta = {delta:g})")  # fmt: skip
     typer.echo(f"measured in {result.seconds * 1000:.0f} ms" + (f"; picture: {drawn}" if drawn else ""))
+
+
+COMMANDS = (objects, scenes, methods, networks, latency, quality)  # in `fagl-bench --help` order

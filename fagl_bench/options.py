@@ -85,6 +85,13 @@ RetrainOption = Annotated[
         "with --force to replace rows already stored."
     ),
 ]
+AgainstOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option(help="Table your rows beside a committed study's (its name, e.g. quick) or a results folder's."),
+]
+PublishOption = Annotated[
+    bool, typer.Option("--networks", help="Also publish every trained run's weights and card into INTO/networks/.")
+]
 InputsOption = Annotated[
     Optional[str],  # noqa: UP045
     typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; --set inputs=...)."),

@@ -109,11 +109,19 @@ def check_sealed(network: Network) -> None:
     path, seal = network.path, network.seal
     if not path.exists():
         raise NetworkError(f"{path} is missing (its card {card_path(path).name} is there)")
-    size = path.stat().st_size
-    if size != seal["bytes"]:
-        raise NetworkError(f"{path} is damaged ({size} bytes, its card says {seal['bytes']}); check it out again")
+    stat = path.stat()
+    if stat.st_size != seal["bytes"]:
+        said = f"{stat.st_size} bytes, its card says {seal['bytes']}"
+        raise NetworkError(f"{path} is damaged ({said}); check it out again")
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns, seal["sha256"])
+    if key in _SEALED:  # a study asks about its networks many times: each file is hashed once
+        return
     if _digest(path) != seal["sha256"]:
         raise NetworkError(f"{path} is damaged (its SHA-256 is not its card's); check it out again")
+    _SEALED.add(key)
+
+
+_SEALED: set[tuple] = set()  # networks found whole in this process, by path, size, mtime and seal
 
 
 def read_weights(network: Network) -> dict:

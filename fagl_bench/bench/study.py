@@ -25,7 +25,7 @@ from pathlib import Path
 from fagl_bench.bench.evaluate import EvalConfig
 from fagl_bench.bench.profiles import TrainConfig, check_explore, check_net, check_profile, check_success
 from fagl_bench.bench.store import ResultStore, read_parquet
-from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, train
+from fagl_bench.bench.train import checkpoint_dir, has_checkpoint, published_source, train
 from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
@@ -152,8 +152,10 @@ def by_label(jobs: list[Job]) -> dict[str, list[Job]]:
 
 
 def job_done(job: Job, results: Path) -> bool:
+    """A training is done when the results folder holds its checkpoint, or a network of it is
+    published (its evaluations read that one); an evaluation when its run is stored whole."""
     if job.kind == "train":
-        return has_checkpoint(results, job.config)
+        return has_checkpoint(results, job.config) or published_source(results, job.config) is not None
     store = ResultStore.open(results)
     manifest = store.manifest(job.config.run_id)
     return bool(manifest and manifest.get("complete"))

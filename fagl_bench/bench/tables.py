@@ -241,14 +241,15 @@ def stored_table(
     seeds: int | None = None,
     damaged: list | None = None,
     notes: list | None = None,
+    rows: pd.DataFrame | None = None,
 ) -> SummaryTable:
-    """The table of every readable stored run of an object set; an error naming what the folder
-    holds when there is none. A `notes` list receives what a reader of the table should know
-    (`mixed_precisions`)."""
+    """The table of every readable stored run of an object set (or of `rows`, read already: a
+    folder's and a study's, bench/against.py); an error naming what the folder holds when there
+    is none. A `notes` list receives what a reader of the table should know (`mixed_precisions`)."""
     if not 0.0 <= alpha <= 1.0:
         raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")
     damaged = [] if damaged is None else damaged
-    rows = stored_rows(results, seeds, damaged)
+    rows = stored_rows(results, seeds, damaged) if rows is None else rows
     summary = summarize(rows, stored_set(rows, objects), alpha)
     if not summary.cells:
         sets = sorted(rows["objects"].map(object_set_name).unique()) if len(rows) else []
