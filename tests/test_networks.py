@@ -95,7 +95,8 @@ def _with_grasps(config: EvalConfig, train_config: TrainConfig) -> EvalConfig:
         def train_config(self):
             return train_config
 
-    return Evaluating(config.method, config.scenario, attempts=config.attempts, profile=config.profile)
+    c = config
+    return Evaluating(c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise)
 
 
 def test_a_card_holds_the_run_its_training_and_the_seal(studies):
@@ -224,3 +225,12 @@ def test_a_published_network_is_never_replaced(trained, studies):
         from fagl_bench.bench.publish import publish_trained
 
         publish_trained(own, TRAININGS["fagl"], studies / "mini")
+
+
+def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
+    train_config = TRAININGS["fagl"]
+    config = EvalConfig("fagl", "single", attempts=1, profile="smoke", camera_noise="kinect")
+    result = run_benchmark(_with_grasps(config, train_config), tmp_path)
+    network = json.loads((result.folder / "manifest.json").read_text())["network"]
+    assert network["source"] == "published" and network["run_id"] == train_config.run_id  # the clean training
+    assert network["conditions_differ"] == {"camera_noise": {"trained": "none", "evaluated": "kinect"}}

@@ -92,13 +92,21 @@ def published_for(config: EvalConfig, results: Path, retrain: bool = False):
 
 def trained_by(config: EvalConfig, network) -> dict:
     """What a learned run's manifest says of the networks it evaluated: its own checkpoint, or a
-    published network (study, file, SHA-256)."""
+    published network (study, file, SHA-256); and, when the evaluation's conditions are not the
+    training's (another camera, parts of the user's), which differ."""
     if not config.learned:
         return {}
     if network is None:
-        return {"network": {"source": "checkpoint"}}
-    source = {"source": "published", "study": network.study, "file": network.describe()}
-    return {"network": {**source, "sha256": network.seal["sha256"], "run_id": network.run_id}}
+        record = {"source": "checkpoint"}
+    else:
+        source = {"source": "published", "study": network.study, "file": network.describe()}
+        record = {**source, "sha256": network.seal["sha256"], "run_id": network.run_id}
+    differ = {}
+    if config.camera_noise != config.train_noise:
+        differ["camera_noise"] = {"trained": config.train_noise, "evaluated": config.camera_noise}
+    if config.objects not in ("seen", "unseen"):  # trained on blocks, then the seen workpieces
+        differ["objects"] = {"trained": "blocks, seen", "evaluated": config.objects}
+    return {"network": record | ({"conditions_differ": differ} if differ else {})}
 
 
 def _run_locked(
