@@ -28,7 +28,7 @@ def print_published(network) -> None:
     if network is not None:
         console.print(
             f"evaluating the published network {network.describe()} (trained in study '{network.study}'); "
-            "--retrain trains your own",
+            "run --retrain (or train) trains your own",
             highlight=False,
             soft_wrap=True,
         )

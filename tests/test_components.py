@@ -1,6 +1,7 @@
 """FAGL's components: --inputs rgbd|rgb, --feedback adg|binary and the --angles control (docs/design.md 7.19)."""
 
 import json
+import re
 
 import pytest
 import torch
@@ -47,7 +48,7 @@ def test_components_are_fagls_alone_and_named_in_ids_and_labels():
     assert EvalConfig("fagl", "single", overrides={"inputs": "rgbd"}).overrides == ()  # a default names nothing
     with pytest.raises(FaglError, match="'aspn' has no field 'feedback'"):
         TrainConfig("aspn", overrides={"feedback": "binary"})
-    with pytest.raises(FaglError, match="inputs=depth: expected rgbd|rgb"):
+    with pytest.raises(FaglError, match=re.escape("inputs=depth: expected rgbd|rgb")):
         TrainConfig("fagl", overrides={"inputs": "depth"})
     with pytest.raises(FaglError, match="unknown --component"):
         component_grid(method_spec("fagl"), ["depth"])
@@ -147,7 +148,7 @@ def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_cha
     assert "inputs: rgbd - rgb" not in table.index  # no rgb rows: nothing to compare
     assert published(rows).sum() == len(old)  # Tables I-III read FAGL as published only
     assert paper_label("fagl-lite-quick-d1-turned") is None
-    with pytest.raises(FaglError, match="angles=sideways: expected channels|turned"):
+    with pytest.raises(FaglError, match=re.escape("angles=sideways: expected channels|turned")):
         TrainConfig("fagl", overrides={"angles": "sideways"})
     with pytest.raises(FaglError, match="'vgl' has no field 'angles'"):
         EvalConfig("vgl", "single", overrides={"angles": "turned"})

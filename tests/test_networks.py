@@ -207,7 +207,7 @@ def test_run_says_which_network_it_evaluates(studies, tmp_path):
     result = invoke(*CLI_RUN, "--results", results)
     assert result.exit_code == 0, result.output
     line = f"evaluating the published network mini/networks/{config.run_id}.safetensors (trained in study 'mini')"
-    assert result.output.splitlines()[0] == f"{line}; --retrain trains your own"
+    assert result.output.splitlines()[0] == f"{line}; run --retrain (or train) trains your own"
     assert not (results / "checkpoints").exists()
 
 
@@ -234,3 +234,68 @@ def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
     network = json.loads((result.folder / "manifest.json").read_text())["network"]
     assert network["source"] == "published" and network["run_id"] == train_config.run_id  # the clean training
     assert network["conditions_differ"] == {"camera_noise": {"trained": "none", "evaluated": "kinect"}}
+
+
+# --- the committed studies' networks ---------------------------------------------------------
+
+PUBLISHED = networks.published()
+
+
+@pytest.mark.parametrize("network", PUBLISHED, ids=[n.run_id for n in PUBLISHED])
+def test_every_committed_network_is_sealed_and_evaluated_in_its_study(network):
+    networks.check_sealed(network)
+    assert network.card["version"] == __import__("fagl_bench").__version__
+    from fagl_bench.bench.store import ResultStore
+
+    store = ResultStore.open(network.path.parent.parent, create=False)
+    evaluated = []
+    for run in store.runs():
+        config = store.manifest(run)["config"]
+        if config.get("profile") and _trained_run(config) == network.run_id:
+            evaluated.append(run)
+    assert evaluated, f"no rows of {network.run_id} in {network.study}"
+
+
+def _trained_run(config: dict) -> str | None:
+    """The training run id an evaluation's manifest config names (None for a method that does not learn)."""
+    fields = ("method", "scenario", "objects", "attempts", "seed", "deg_norm", "profile", "net", "explore", "success")
+    try:
+        evaluation = EvalConfig(
+            **{k: config[k] for k in fields},
+            overrides=tuple(tuple(p) for p in config.get("overrides", ())),
+            train_noise=config.get("train_noise", "none"),
+        )
+    except Exception:  # noqa: BLE001 - a plugin method not installed here
+        return None
+    return evaluation.train_config().run_id if evaluation.learned else None
+
+
+@pytest.mark.parametrize("study", sorted({n.study for n in PUBLISHED}))
+def test_every_learned_run_of_a_study_with_networks_has_its_network(study):
+    from fagl_bench.bench.store import ResultStore
+
+    folder = networks.STUDIES / study
+    store = ResultStore.open(folder, create=False)
+    mine = {n.run_id for n in PUBLISHED if n.study == study}
+    for run in store.runs():
+        trained = _trained_run(store.manifest(run)["config"])
+        assert trained is None or trained in mine, f"{run} stands on {trained}, which {study} does not publish"
+
+
+@pytest.mark.slow
+def test_the_main_job_on_a_fresh_folder_gives_the_published_rows(tmp_path):
+    # the README's first run: FAGL on the cluttered scenes, evaluated from the published network
+    from fagl_bench.learning.device import precision
+
+    run = "fagl-lite-quick-d1__cluttered__seen__seed0__local-tol"
+    shipped = networks.STUDIES / "quick" / "runs" / run
+    stored = json.loads((shipped / "manifest.json").read_text())
+    if stored["precision"] != precision("cpu"):
+        pytest.skip(f"the published rows computed in {stored['precision']}, this CPU in {precision('cpu')}")
+    result = invoke("run", "--method", "fagl", "--scenario", "cluttered", "--results", tmp_path)
+    assert result.exit_code == 0, result.output
+    assert "evaluating the published network quick/networks/fagl__quick__lite__delta1__parts__seed0" in result.output
+    assert not (tmp_path / "checkpoints").exists()
+    ours = pd.read_parquet(tmp_path / "runs" / run / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
+    theirs = pd.read_parquet(shipped / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
+    pd.testing.assert_frame_equal(ours, theirs)

@@ -84,7 +84,7 @@ def test_the_shipped_results_folder_opens_and_foreign_files_in_studies_do_not(tm
     from fagl_bench.bench.store import MARKER, ResultsError, ResultStore
 
     shipped = Path(__file__).resolve().parents[1] / "results"
-    shipped_kinds = (".md", ".csv", ".json", ".parquet")  # tables, and a study's rows with its marker
+    shipped_kinds = (".md", ".csv", ".json", ".parquet", ".safetensors")  # tables, rows, marker, networks
     studies = sorted(f for f in (shipped / "studies").rglob("*") if f.is_file() and f.suffix in shipped_kinds)
     tracked = [shipped / "README.md", *studies]
     assert any(f.suffix == ".md" for f in studies)  # the README's study tables ship in results/studies/
