@@ -299,3 +299,12 @@ def test_the_main_job_on_a_fresh_folder_gives_the_published_rows(tmp_path):
     ours = pd.read_parquet(tmp_path / "runs" / run / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
     theirs = pd.read_parquet(shipped / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
     pd.testing.assert_frame_equal(ours, theirs)
+
+
+def test_reproduce_counts_a_published_training_as_done(studies, tmp_path):
+    from fagl_bench.bench.study import Job, job_done
+
+    published, other = TrainConfig("fagl", "smoke"), TrainConfig("fagl", "smoke", seed=1)
+    _publish_as(weights_file(studies, "fagl"), published)
+    assert job_done(Job("train", published), tmp_path)
+    assert not job_done(Job("train", other), tmp_path)  # seed 1 is not published: it trains
