@@ -181,6 +181,7 @@ def publish(method, config, meta: dict, log, into: Path) -> Network:
     weights = method.weights()
     tmp = path.with_name(path.name + ".tmp")
     save_file(weights, tmp, metadata={"run_id": config.run_id, "version": meta.get("version", "")})
+    tmp.chmod(0o644)  # safetensors writes its file for its owner alone; a published one is for everyone
     tmp.replace(path)
     card = {
         "suite": "fagl-bench",
