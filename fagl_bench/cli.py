@@ -103,11 +103,9 @@ def _run(
     from fagl_bench.render import print_published, print_run, run_progress
 
     check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
-    print_published(published_for(config, results, retrain))
+    print_published(published_for(config, results, retrain, force))
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(
-            config, results, force, advance, trained, workers, ray, wait, device, captures, retrain=retrain
-        )
+        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device, captures, retrain)
     print_run(result, config, captures)
 
 

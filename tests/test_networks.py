@@ -209,6 +209,8 @@ def test_run_says_which_network_it_evaluates(studies, tmp_path):
     line = f"evaluating the published network mini/networks/{config.run_id}.safetensors (trained in study 'mini')"
     assert result.output.splitlines()[0] == f"{line}; run --retrain (or train) trains your own"
     assert not (results / "checkpoints").exists()
+    again = invoke(*CLI_RUN, "--results", results)  # stored already: nothing is evaluated, nothing said of it
+    assert again.exit_code == 0 and "already stored" in again.output and "published" not in again.output
 
 
 def test_retrain_trains_its_own_where_a_network_is_published(studies, tmp_path):

@@ -80,10 +80,14 @@ def run_benchmark(
         return _run_locked(config, store, force, *options)
 
 
-def published_for(config: EvalConfig, results: Path, retrain: bool = False):
+def published_for(config: EvalConfig, results: Path, retrain: bool = False, force: bool = False):
     """The published network this run will evaluate (bench/networks.py), or None: a method that
-    does not learn, a results folder with its own checkpoint, `retrain`, or none published."""
+    does not learn, a run stored whole already (unless `force`), a results folder with its own
+    checkpoint, `retrain`, or none published."""
     if not config.learned:
+        return None
+    stored = None if force else ResultStore.open(results).manifest(config.run_id)
+    if stored and stored.get("complete"):
         return None
     from fagl_bench.bench.train import published_source
 
@@ -137,7 +141,7 @@ def _run_locked(
         from fagl_bench.bench.train import has_checkpoint, load_trained, train
 
         train_config = config.train_config()
-        network = published_for(config, results, retrain)
+        network = published_for(config, results, retrain, force=True)  # a stored run returned above
         if network is None and not has_checkpoint(results, train_config):
             collectors = 1 if ray_address else config.spec.training_workers(workers)
             train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=wait, device=device)
