@@ -79,7 +79,10 @@ def test_outputs_are_the_three_tables_and_the_figures(stored):
         assert (folder / name).exists(), name
 
 
-def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path):
+def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path, monkeypatch):
+    from fagl_bench.bench import networks
+
+    monkeypatch.setattr(networks, "STUDIES", tmp_path / "none")  # nothing published: every training runs
     args = ["reproduce", "--profile", "quick", "--dry-run", "--results", str(tmp_path)]
     result = runner.invoke(app, args, env={"COLUMNS": "200"})
     assert result.exit_code == 0 and "213 jobs, 213 to run, about" in result.output  # 3 seeds by default
