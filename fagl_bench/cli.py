@@ -176,8 +176,9 @@ def share(
     if networks:
         from fagl_bench.bench.publish import publish_new
 
-        published, there = publish_new(results, into)
-        typer.echo(f"{len(published)} networks published into {into / 'networks'}, {len(there)} there already")
+        published, there, skipped = publish_new(results, into)
+        typer.echo(f"{len(published)} networks published into {into / 'networks'}, {len(there)} there already"
+                   + (f"; not publishable (no weights): {', '.join(skipped)}" if skipped else ""))  # fmt: skip
     if shared.incomplete:
         typer.echo(f"{len(shared.incomplete)} incomplete runs left out: {', '.join(shared.incomplete)}")
     if shared.differing:

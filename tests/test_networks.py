@@ -3,6 +3,7 @@ evaluated to exactly the rows their own checkpoint gives."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import pickle
@@ -19,13 +20,18 @@ from fagl_bench.bench.publish import publish_new
 from fagl_bench.bench.run import run_benchmark
 from fagl_bench.bench.train import train
 from fagl_bench.cli import app
+from fagl_bench.errors import FaglError
 
 from .test_cli import assert_one_line_error
 
 runner = CliRunner()
 ATTEMPTS = {"fagl": 3, "fcgqcnn": 2}  # FC-GQ-CNN's decisions take seconds each
 # a DQN learner (online net channels-last, target net copied) and a crop classifier
-TRAININGS = {"fagl": TrainConfig("fagl", "smoke", grasps=2), "fcgqcnn": TrainConfig("fcgqcnn", "smoke", grasps=6)}
+# (FAGL with a replay batch of 2, so its 4 grasps make 3 updates: its weights are not its initial ones)
+TRAININGS = {
+    "fagl": TrainConfig("fagl", "smoke", grasps=2, overrides={"dqn.batch": 2}),
+    "fcgqcnn": TrainConfig("fcgqcnn", "smoke", grasps=6),
+}
 
 
 def invoke(*args):
@@ -43,8 +49,14 @@ def trained(tmp_path_factory):
     for config in TRAININGS.values():
         train(config, results)
     studies = tmp_path_factory.mktemp("studies")
-    written, there = publish_new(results, studies / "mini")
-    assert len(written) == 2 and there == []
+    written, there, skipped = publish_new(results, studies / "mini")
+    assert len(written) == 2 and there == [] == skipped
+    for config in TRAININGS.values():  # trained: the published weights are not the initial ones
+        initial = config.build().weights()
+        from safetensors.torch import load_file
+
+        stored = load_file(studies / "mini" / "networks" / f"{config.run_id}.safetensors")
+        assert set(stored) == set(initial) and any(not torch.equal(stored[k], initial[k]) for k in stored)
     return results, studies
 
 
@@ -95,8 +107,10 @@ def _with_grasps(config: EvalConfig, train_config: TrainConfig) -> EvalConfig:
         def train_config(self):
             return train_config
 
-    c = config
-    return Evaluating(c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise)
+    c, sets = config, dict(train_config.overrides)
+    return Evaluating(
+        c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise, overrides=sets
+    )
 
 
 def test_a_card_holds_the_run_its_training_and_the_seal(studies):
@@ -195,6 +209,7 @@ def _publish_as(path, config: TrainConfig) -> None:
     """Copy a network and its card under another run id, one the CLI reaches."""
     card = json.loads(path.with_suffix(".json").read_text())
     card.update(run_id=config.run_id, train_config=json.loads(json.dumps(config.identity())))
+    card["method_config"]["config"] = json.loads(json.dumps(dataclasses.asdict(config.method_config)))
     target = path.with_name(f"{config.run_id}.safetensors")
     target.write_bytes(path.read_bytes())
     target.with_suffix(".json").write_text(json.dumps(card))
@@ -267,7 +282,7 @@ def _trained_run(config: dict) -> str | None:
             overrides=tuple(tuple(p) for p in config.get("overrides", ())),
             train_noise=config.get("train_noise", "none"),
         )
-    except Exception:  # noqa: BLE001 - a plugin method not installed here
+    except FaglError:  # a plugin method not installed here
         return None
     return evaluation.train_config().run_id if evaluation.learned else None
 
@@ -310,3 +325,38 @@ def test_reproduce_counts_a_published_training_as_done(studies, tmp_path):
     _publish_as(weights_file(studies, "fagl"), published)
     assert job_done(Job("train", published), tmp_path)
     assert not job_done(Job("train", other), tmp_path)  # seed 1 is not published: it trains
+
+
+def test_a_card_missing_its_seal_is_one_error(studies):
+    card = weights_file(studies, "fcgqcnn").with_suffix(".json")
+    data = json.loads(card.read_text())
+    del data["weights"]["sha256"]
+    card.write_text(json.dumps(data))
+    with pytest.raises(networks.NetworkError, match="is not a whole network card"):
+        networks.published()
+
+
+def test_a_training_of_ones_own_under_way_comes_before_a_published_network(studies, tmp_path):
+    from fagl_bench.bench.train import checkpoint_dir, published_source
+
+    config = TRAININGS["fcgqcnn"]
+    assert published_source(tmp_path, config) is not None
+    (checkpoint_dir(tmp_path, config)).mkdir(parents=True)
+    (checkpoint_dir(tmp_path, config) / "latest.pt").write_bytes(b"")  # interrupted: it resumes, not replaced
+    assert published_source(tmp_path, config) is None
+
+
+def test_a_run_begun_from_other_weights_is_not_resumed_from_these(trained, studies, tmp_path):
+    # a run half played from the published network, then its own training: the rows would mix
+    own, _ = trained
+    train_config = TRAININGS["fagl"]
+    config = _with_grasps(EvalConfig("fagl", "scattered", attempts=4, profile="smoke"), train_config)
+    first = run_benchmark(config, tmp_path)
+    manifest = json.loads((first.folder / "manifest.json").read_text())
+    scene = int(first.rows["scene_seed"].iloc[0])
+    (first.folder / "manifest.json").write_text(json.dumps({**manifest, "complete": False, "scenes_done": [scene]}))
+    import shutil
+
+    shutil.copytree(own / "checkpoints", tmp_path / "checkpoints")
+    with pytest.raises(FaglError, match="was begun with other networks"):
+        run_benchmark(config, tmp_path)

@@ -35,15 +35,14 @@ def study_folder(against: str | Path) -> Path:
 
 
 def measured_by(results: Path) -> dict[str, set[str]]:
-    """The distinct values of each MEASURED_BY field over a folder's complete runs, as JSON text."""
+    """The distinct values of each MEASURED_BY field over a folder's runs (every run whose rows
+    a table pools, complete or not), as JSON text."""
     store = ResultStore.open(results, create=False)
     seen: dict[str, set[str]] = {key: set() for key in MEASURED_BY}
     for run in store.runs():
         try:
             manifest = store.manifest(run) or {}
         except DamagedFile:
-            continue
-        if not manifest.get("complete"):
             continue
         for key in MEASURED_BY:
             seen[key].add(json.dumps(manifest.get(key), sort_keys=True))

@@ -18,13 +18,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+import math
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from fagl_bench import __version__
 from fagl_bench.errors import FaglError
 
 CARD_FORMAT = 1
+CARD_KEYS = ("run_id", "method", "version", "train_config", "method_config", "training", "weights")
+SEAL_KEYS = ("bytes", "sha256")
 # the committed studies, in the repository beside the package
 STUDIES = Path(__file__).resolve().parents[2] / "results" / "studies"
 
@@ -82,6 +85,9 @@ def published(studies: Path | None = None) -> list[Network]:
             raise NetworkError(f"{card} is not a readable network card ({type(exc).__name__})") from None
         if not isinstance(data, dict) or data.get("suite") != "fagl-bench" or data.get("format") != CARD_FORMAT:
             raise NetworkError(f"{card} is not a fagl-bench network card of format {CARD_FORMAT}")
+        missing = [k for k in CARD_KEYS if k not in data] + [k for k in SEAL_KEYS if k not in data.get("weights", {})]
+        if missing:
+            raise NetworkError(f"{card} is not a whole network card (no {', '.join(missing)})")
         found.append(Network(card.with_suffix(".safetensors"), data))
     return found
 
@@ -90,10 +96,11 @@ def find(config, studies: Path | None = None) -> Network | None:
     """The published network trained exactly as `config` (a TrainConfig) under this result
     version, or None. Two studies publishing the same run: the first by study name."""
     wanted = _trained_as(config.identity())
+    method_config = _normal(asdict(config.method_config))  # a default changed since: another network
     for network in published(studies):
         card = network.card
         same = card["run_id"] == config.run_id and _trained_as(card["train_config"]) == wanted
-        if same and card["version"] == __version__:
+        if same and card["version"] == __version__ and card["method_config"].get("config") == method_config:
             return network
     return None
 
@@ -163,8 +170,8 @@ def training_summary(meta: dict, log) -> dict:
         last = log.tail(100)
         summary["success_rate"] = round(float(log["g"].mean()), 4)
         summary["success_rate_last_100"] = round(float(last["g"].mean()), 4)
-        if "loss" in log:
-            summary["loss_last_100"] = round(float(last["loss"].mean()), 6)
+        loss = float(last["loss"].mean()) if "loss" in log else math.nan
+        summary["loss_last_100"] = None if math.isnan(loss) else round(loss, 6)  # JSON has no NaN
     return summary
 
 
@@ -200,7 +207,9 @@ def publish(method, config, meta: dict, log, into: Path) -> Network:
             "tensors": len(weights),
         },
     }
-    card_path(path).write_text(json.dumps(card, indent=1) + "\n")
+    written = card_path(path).with_name(card_path(path).name + ".tmp")
+    written.write_text(json.dumps(card, indent=1) + "\n")
+    written.replace(card_path(path))  # a card is there whole, or not at all
     return Network(path, card)
 
 

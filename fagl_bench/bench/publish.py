@@ -12,7 +12,7 @@ from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.bench.store import read_parquet
 from fagl_bench.bench.train import check_final, check_meta, checkpoint_dir, has_checkpoint
 from fagl_bench.errors import FaglError
-from fagl_bench.learning.checkpoint import load_checkpoint
+from fagl_bench.learning.checkpoint import CheckpointError, load_checkpoint
 
 
 def publish_trained(results: Path, config: TrainConfig, into: Path) -> networks.Network:
@@ -28,24 +28,35 @@ def publish_trained(results: Path, config: TrainConfig, into: Path) -> networks.
     return networks.publish(method, config, meta, log, into)
 
 
-def publish_new(results: Path, into: Path) -> tuple[list[networks.Network], list[str]]:
+def publish_new(results: Path, into: Path) -> tuple[list[networks.Network], list[str], list[str]]:
     """Publish every run trained in `results` that `into` does not publish yet (`share
-    --networks`): the networks written, and the run ids found there already."""
-    written, there = [], []
-    for config in trained_configs(results):
-        if (Path(into) / "networks" / f"{config.run_id}.safetensors").exists():
+    --networks`): the networks written, the run ids found there already, and those of methods
+    whose trainings cannot be published (no `weights`: a plugin's own checkpoint format)."""
+    written, there, skipped = [], [], []
+    for config in trained_configs(results, skipped):
+        path = Path(into) / "networks" / f"{config.run_id}.safetensors"
+        if path.exists() and networks.card_path(path).exists():
             there.append(config.run_id)
+        elif not callable(getattr(config.build(), "weights", None)):
+            skipped.append(config.run_id)
         else:
             written.append(publish_trained(results, config, into))
-    return written, there
+    return written, there, skipped
 
 
-def trained_configs(results: Path) -> list[TrainConfig]:
-    """The training configuration of every run trained to its budget in `results`."""
+def trained_configs(results: Path, unreadable: list[str] | None = None) -> list[TrainConfig]:
+    """The training configuration of every run trained to its budget in `results`; a final
+    checkpoint that is not the suite's torch format (a plugin's own) goes to `unreadable`."""
     configs = []
     for final in sorted((Path(results) / "checkpoints").glob("*/final.pt")):
         check_final(final, f"delete {final.parent} to train it again")
-        stored = load_checkpoint(final)["meta"]["train_config"]
+        try:
+            stored = load_checkpoint(final)["meta"]["train_config"]
+        except CheckpointError:
+            if unreadable is None:
+                raise
+            unreadable.append(final.parent.name)
+            continue
         stored["overrides"] = tuple(tuple(pair) for pair in stored.get("overrides", ()))
         config = TrainConfig(**stored)
         if config.run_id != final.parent.name:

@@ -148,6 +148,10 @@ def _run_locked(
         if workers == 1 and not ray_address:
             method = load_trained(results, train_config, device)
     source = trained_by(config, network)
+    began = (previous or {}).get("network")
+    if done and began is not None and began != source.get("network"):  # half the rows from other weights
+        began = began.get("file", began.get("source"))
+        raise FaglError(f"run {run_id} was begun with other networks ({began}); use --force to replace it")
     scenes_done = sorted({int(r["scene_seed"]) for r in done})
     store.write_rows(run_id, done)
     store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device) | source)

@@ -307,8 +307,8 @@ def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
 def published_source(results: Path, config: TrainConfig, retrain: bool = False) -> networks.Network | None:
     """The published network a run of `config` evaluates: None when the results folder has a
     checkpoint of its own, with `retrain`, or when none is published for it."""
-    if retrain or has_checkpoint(results, config):
-        return None
+    if retrain or has_checkpoint(results, config) or (checkpoint_dir(results, config) / "latest.pt").exists():
+        return None  # a training of its own, finished or under way (it resumes), comes first
     network = networks.find(config)
     if network is not None:
         networks.check_sealed(network)  # a damaged one is refused here, before anything is said or run
