@@ -14,7 +14,7 @@ angle bin and depth bin) and labelled by the suite's antipodal test on the simul
 geometry (ray-cast contacts, both normals inside the mu = 0.5 friction cone, the part fits the
 opening, both fingers reach down collision-free). Training grasps that advance the scenes are
 uniform over part pixels: the labels do not depend on the policy, as with Dex-Net's offline set,
-so the training scenes are played apart from the learner (`fagl_bench/bench/collect.py`), by
+so the training scenes are played apart from the learner (`fagl_bench/protocol/collect.py`), by
 `--workers N` processes if asked, with the same result.
 
 The depth subtraction is evaluated exactly and cheaply: the first layer is linear and has no

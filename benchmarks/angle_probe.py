@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import load_trained
 from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import load_trained
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.camera import Camera, observe
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 from fagl_bench.sim.world import World
 from fagl_bench.types import Observation
 

@@ -12,15 +12,16 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from fagl_bench.bench.episode import Episode
-from fagl_bench.bench.profiles import Stage, training_scene_seed
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.methods import MethodContext
+from fagl_bench.protocol.episode import Episode
+from fagl_bench.protocol.profiles import Stage, training_scene_seed
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
-from fagl_bench.sim.scenes import generate_scene, load_scenario
+from fagl_bench.sim.scenes import generate_scene
 from fagl_bench.sim.world import World
 
 

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import torch
 
-from fagl_bench.bench.latency import measure_latency
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import load_trained, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
+from fagl_bench.protocol.latency import measure_latency
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import load_trained, train
 
 
 def main() -> None:

@@ -18,9 +18,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench.evaluate import EvalConfig, evaluate
-from fagl_bench.bench.train import load_trained
 from fagl_bench.metrics import aadg, gsr
+from fagl_bench.protocol.evaluate import evaluate
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.train import load_trained
 
 
 def rows_for(results: Path, config: EvalConfig, on_parts: bool) -> pd.DataFrame:

@@ -14,7 +14,7 @@ import argparse
 
 import torch
 
-from fagl_bench.bench.latency import measure_latency
+from fagl_bench.protocol.latency import measure_latency
 from fagl_bench.registry import methods as registered_methods
 
 PAPER_MS = {"fagl": 14.0, "aspn": 6.0, "vgl": 51.0, "ain": 2500.0, "fcgqcnn": 625.0}  # Section V, one GPU

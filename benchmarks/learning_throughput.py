@@ -15,12 +15,12 @@ import time
 import numpy as np
 import torch
 
-from fagl_bench.bench.latency import measure_latency
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import train
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.methods import MethodContext
+from fagl_bench.protocol.latency import measure_latency
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import train
 
 
 def main() -> None:

@@ -15,12 +15,11 @@ import argparse
 import time
 from pathlib import Path
 
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.noise_check import REFERENCES, aadg_given_success, validation
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.sim.noise import NOISE_MODELS
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.names import NOISE_MODELS, SCENARIOS
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore
+from fagl_bench.report.noise_check import REFERENCES, aadg_given_success, validation
 
 
 def main() -> None:

@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 import os
 
-from fagl_bench.bench.latency import measure_latency
 from fagl_bench.learning.device import native_bf16, precision
+from fagl_bench.protocol.latency import measure_latency
 
 LEARNED = ("fagl", "vgl", "ain", "aspn", "fcgqcnn")
 

@@ -85,13 +85,14 @@ def main() -> None:
     parser.add_argument("--json", help="Also write the rates per second to this file.")
     args = parser.parse_args()
     instrument()
-    from fagl_bench.bench.evaluate import EvalConfig, evaluate
-    from fagl_bench.bench.train import train
+    from fagl_bench.protocol.evaluate import evaluate
+    from fagl_bench.protocol.runs import EvalConfig
+    from fagl_bench.protocol.train import train
 
     try:
-        from fagl_bench.bench.profiles import TrainConfig
+        from fagl_bench.protocol.runs import TrainConfig
     except ImportError:  # before the profiles module
-        from fagl_bench.bench.train import TrainConfig
+        from fagl_bench.protocol.train import TrainConfig
 
     for method in args.methods.split(","):
         for scenario in ("single", "scattered", "cluttered"):

@@ -17,9 +17,9 @@ import time
 from pathlib import Path
 
 from fagl_bench.assess import assess, read_jaws
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.run import run_benchmark
 from fagl_bench.captures import read_capture
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.quality import MEDIAN_PX, measure
 
 

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig
-from fagl_bench.bench.run import run_benchmark
+from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
 
 
 def timed(config: EvalConfig, workers: int, ray: str | None = None) -> tuple[float, pd.DataFrame]:

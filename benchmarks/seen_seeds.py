@@ -11,10 +11,11 @@ import argparse
 import time
 from pathlib import Path
 
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.study import plan, run_study
 from fagl_bench.metrics import aadg, aadg_success, gsr
+from fagl_bench.protocol.execute import run_study
+from fagl_bench.protocol.store import ResultStore
 from fagl_bench.registry import resolve_methods
+from fagl_bench.report.study import plan
 
 
 def main() -> None:
@@ -28,7 +29,7 @@ def main() -> None:
     methods = resolve_methods(args.method or ["fagl", "random"])
     jobs = [
         job
-        for job in plan(args.profile, args.seeds, methods=methods, results=args.results, workers=args.workers)
+        for job in plan(args.profile, args.seeds, methods=methods)
         if not job.config.overrides  # FAGL as published: no tolerance, no component switched
         and (job.kind == "train" or job.config.objects == "seen")
     ]

@@ -11,8 +11,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from fagl_bench.bench.evaluate import EvalConfig, evaluate
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.names import SCENARIOS
+from fagl_bench.protocol.evaluate import evaluate
+from fagl_bench.protocol.runs import EvalConfig
 
 
 def main() -> None:

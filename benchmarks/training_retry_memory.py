@@ -21,8 +21,9 @@ import pandas as pd
 def _train(memory: bool, profile: str, seed: int, out: str) -> str:
     import torch
 
-    from fagl_bench.bench import profiles
-    from fagl_bench.bench.train import checkpoint_dir, train
+    from fagl_bench.protocol import profiles
+    from fagl_bench.protocol.checkpoints import checkpoint_dir
+    from fagl_bench.protocol.train import train
 
     torch.set_num_threads(1)
     build = profiles.TrainConfig.build

@@ -2,7 +2,7 @@
 
     python benchmarks/training_scaling.py [--grasps 100]
 
-FC-GQ-CNN's training data does not depend on its policy (bench/collect.py), so other processes
+FC-GQ-CNN's training data does not depend on its policy (protocol/collect.py), so other processes
 can play its training scenes (scene, uniform grasp, RSS, 96 analytic labels) while this one
 learns. Each configuration trains the same budget into a fresh results folder; the figure is
 training grasps per second of wall time, start-up of the workers included, and the speed-up
@@ -18,9 +18,10 @@ from pathlib import Path
 
 import torch
 
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import final_checkpoint, train
 from fagl_bench.learning.checkpoint import load_checkpoint
+from fagl_bench.protocol.checkpoints import final_checkpoint
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import train
 
 
 def main() -> None:

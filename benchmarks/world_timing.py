@@ -14,17 +14,11 @@ import statistics
 import time
 
 from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.names import SCENARIOS
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera, project_heightmaps
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import (
-    SCENARIOS,
-    Scene,
-    build_scene,
-    eval_seeds,
-    fixed_scene_path,
-    generate_scene,
-    load_scenario,
-)
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, generate_scene
 from fagl_bench.sim.world import World
 
 

@@ -23,11 +23,11 @@ import cv2
 import numpy as np
 
 from fagl_bench.captures import Frame, check_pair, read_capture, read_vpg_log
+from fagl_bench.config import GripperConfig
 from fagl_bench.errors import FaglError
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
 from fagl_bench.quality import MEDIAN_PX, FeedbackConfig, Jaws, Label, measure
 from fagl_bench.sim.camera import Heightmaps
-from fagl_bench.sim.gripper import GripperConfig
 from fagl_bench.types import Deg
 
 
@@ -194,7 +194,7 @@ def picture(result: Assessment, path: Path) -> Path:
     footer = np.zeros((FOOTER, image.shape[1], 3), np.uint8)
     for line, text in enumerate((*captions, labels)):
         cv2.putText(footer, text, (4, 16 + 20 * line), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (230, 230, 230), 1, cv2.LINE_AA)
-    from fagl_bench.bench.store import writable_folder  # pandas, which nothing else here needs
+    from fagl_bench.protocol.store import writable_folder  # pandas, which nothing else here needs
 
     path = Path(path)
     writable_folder(path.parent)

@@ -13,6 +13,7 @@ import typer
 from fagl_bench import cli_inspect
 from fagl_bench import options as opt
 from fagl_bench.messages import one_line_errors
+from fagl_bench.names import SUBJECT
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.render import err_console
 
@@ -50,9 +51,6 @@ def run(
     profile: opt.ProfileOption = "quick",
     delta: opt.DeltaOption = None,
     explore: opt.ExploreOption = "parts",
-    inputs: opt.InputsOption = None,
-    feedback: opt.FeedbackOption = None,
-    angles: opt.AnglesOption = None,
     sets: opt.SetOption = [],  # noqa: B006
     success: opt.SuccessOption = "strict",
     workers: opt.WorkersOption = 1,
@@ -73,7 +71,7 @@ def run(
     """
     from fagl_bench import door
 
-    fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
+    fields = door.overrides(sets, delta=delta)
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
     options.update(success=success, camera_noise=camera_noise, train_noise=train_noise)
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
@@ -86,8 +84,8 @@ def demo(
     attempts: Annotated[int, typer.Option(help="Attempts per method and scenario.")] = 30,
 ) -> None:
     """The embedded default profile: the reference methods on every scenario, then Table I."""
-    from fagl_bench.bench.evaluate import EvalConfig
-    from fagl_bench.sim.scenes import SCENARIOS
+    from fagl_bench.names import SCENARIOS
+    from fagl_bench.protocol.runs import EvalConfig
 
     for method in ("random", "oracle"):
         for scenario in SCENARIOS:
@@ -99,7 +97,7 @@ def _run(
     config, results: Path, force=False, workers=1, ray=None, wait=False, device="auto", captures=False, retrain=False
 ) -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
-    from fagl_bench.bench.run import check_run, published_for, run_benchmark
+    from fagl_bench.protocol.run import check_run, published_for, run_benchmark
     from fagl_bench.render import print_published, print_run, run_progress
 
     check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
@@ -122,30 +120,24 @@ def table(
     against: opt.AgainstOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
-    from fagl_bench.bench import tables
-    from fagl_bench.bench.paper import paper_cells
     from fagl_bench.render import print_damaged, print_outcomes, print_versus, summary_table
+    from fagl_bench.report import robustness, tables
+    from fagl_bench.report.against import rows_against
+    from fagl_bench.report.paper import paper_cells
+    from fagl_bench.report.versus import compare
 
     tables.check_options(fmt, by)
     damaged: list = []
     notes: list = []
-    if against is not None:
-        from fagl_bench.bench.against import rows_against
-
-        rows = rows_against(results, against, seeds, damaged)
-    else:
-        rows = tables.stored_rows(results, seeds, damaged)
+    mine = against is None
+    rows = tables.stored_rows(results, seeds, damaged) if mine else rows_against(results, against, seeds, damaged)
     summary = tables.stored_table(results, objects, alpha, seeds, damaged, notes, rows=rows)
     reference = paper_cells(summary.objects) if paper else None
     if versus is not None:
-        from fagl_bench.bench.versus import compare
-
         print_versus(compare(rows, versus, summary.objects, alpha), fmt)
     elif by == "outcome":
         print_outcomes(tables.outcomes(rows, summary.objects), fmt)
     elif by == "camera":
-        from fagl_bench.bench import robustness
-
         text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
     elif fmt == "markdown":
@@ -169,12 +161,12 @@ def share(
     """Copy the complete runs' rows and manifests (no checkpoints) into another results folder:
     one to commit or send, that `table` reads and a study resumes from; with --networks, the
     trained runs' published networks too (weights only, sealed)."""
-    from fagl_bench.bench.store import ResultsError, ResultStore
+    from fagl_bench.protocol.store import ResultsError, ResultStore
 
     shared = ResultStore.open(results, create=False).share(into)
     typer.echo(f"{len(shared.copied)} runs copied into {into}, {len(shared.present)} there already")
     if networks:
-        from fagl_bench.bench.publish import publish_new
+        from fagl_bench.protocol.publish import publish_new
 
         published, there, skipped = publish_new(results, into)
         typer.echo(f"{len(published)} networks published into {into / 'networks'}, {len(there)} there already"
@@ -193,7 +185,7 @@ def ablate(
     delta: opt.DeltasOption = [],  # noqa: B006
     component: opt.ComponentOption = [],  # noqa: B006
     grid: opt.GridOption = [],  # noqa: B006
-    method: opt.MethodOption = "fagl",
+    method: opt.MethodOption = SUBJECT,
     sets: opt.SetOption = [],  # noqa: B006
     scenario: opt.ScenariosOption = [],  # noqa: B006
     objects: opt.ObjectsOption = "seen",
@@ -213,17 +205,17 @@ def ablate(
     with --component, the grid of FAGL's components switched off; with --grid, any learned method
     over values of its config fields. Prints the grid and what each field carries."""
     from fagl_bench import door
-    from fagl_bench.bench import ablation
-    from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import ablation_label
     from fagl_bench.render import print_effects, summary_table
+    from fagl_bench.report import ablation
+    from fagl_bench.report.paper import paper_cells
+    from fagl_bench.report.tables import ablation_label
 
     options = dict(profile=profile, net=net, success=success, camera_noise=camera_noise, train_noise=train_noise)
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
     summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
     tolerance = list(fields) == ["delta"] and template.spec.tolerance
-    reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == "fagl" else None
+    reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == SUBJECT else None
     title = "Table III" if tolerance else f"{template.method}: " + ", ".join(fields)
     summary_table(summary, title, reference, ablation_label if tolerance else str)
     effects = ablation.stored_effects(results, configs, fields)
@@ -255,22 +247,24 @@ def reproduce(
     """The whole study: every method trained and evaluated on every scenario and object set at 3
     seeds, both ablations, the tables, FAGL against each peer, the figures. Resumable: run it again."""
     from fagl_bench import door
-    from fagl_bench.bench import outputs, study
+    from fagl_bench.protocol import execute
     from fagl_bench.registry import resolve_methods
     from fagl_bench.render import print_study, print_study_plan, report
+    from fagl_bench.report import outputs, study
 
     specs = resolve_methods(method)
     fields = door.overrides(sets)
     jobs = study.plan(
-        profile, seeds, attempts, net, results, workers, specs, device, ray, explore, ablations, fields, success,
-        tuple(objects), fit_gripper, camera_noise, train_noise,
+        profile, seeds, attempts, net, specs, explore, ablations, fields, success, tuple(objects), fit_gripper,
+        camera_noise, train_noise,
     )  # fmt: skip
+    execute.check_execution(results, workers, device, ray, tuple(objects), fit_gripper)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
 
     evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
-    wall = study.run_study(jobs, results, report, workers, evaluate, device, ray)
+    wall = execute.run_study(jobs, results, report, workers, evaluate, device, ray)
     labels = {job.config.label for job in jobs}
     noise = dict(train_noise=train_noise, camera_noise=camera_noise)
     held_out = tuple(objects)
@@ -282,7 +276,7 @@ def reproduce(
 def plot(
     kind: Annotated[str, typer.Option(help="bars, fig5, deg, curves or all.")] = "all",
     objects: opt.ObjectsOption = "seen",
-    method: Annotated[str, typer.Option(help="fig5: the method whose grasp is drawn.")] = "fagl",
+    method: Annotated[str, typer.Option(help="fig5: the method whose grasp is drawn.")] = SUBJECT,
     scenario: Annotated[str, typer.Option(help="fig5: the scenario of the scene.")] = "cluttered",
     scene: Annotated[int, typer.Option(help="fig5: which fixed evaluation scene (0 = the first).")] = 0,
     net: opt.NetOption = "lite",
@@ -295,24 +289,22 @@ def plot(
 ) -> None:
     """Figures from the stored rows and logs (and, for fig5, one grasp executed for the picture)."""
     from fagl_bench import door
-    from fagl_bench.bench.plots import make_plots
+    from fagl_bench.fig5 import grasp_figure
     from fagl_bench.render import print_figures
+    from fagl_bench.report.plots import make_plots
 
     fields = door.overrides(sets, delta=delta)
     fig5 = door.evaluations(method, scenario, objects, 1, 0, 1, fields, profile=profile, net=net, explore=explore)[0]
-    print_figures(make_plots(kind, results, out, objects, fig5, scene))
+    print_figures(make_plots(kind, results, out, objects, partial(grasp_figure, fig5, scene, results)))
 
 
 @command
 def train(
-    method: opt.MethodOption = "fagl",
+    method: opt.MethodOption = SUBJECT,
     stage: Annotated[Optional[str], typer.Option(help="Train only this stage: blocks or seen.")] = None,  # noqa: UP045
     grasps: Annotated[Optional[int], typer.Option(help="Override the budget (per stage).")] = None,  # noqa: UP045
     delta: opt.DeltaOption = None,
     explore: opt.ExploreOption = "parts",
-    inputs: opt.InputsOption = None,
-    feedback: opt.FeedbackOption = None,
-    angles: opt.AnglesOption = None,
     sets: opt.SetOption = [],  # noqa: B006
     net: opt.NetOption = "lite",
     profile: opt.ProfileOption = "quick",
@@ -328,10 +320,11 @@ def train(
 ) -> None:
     """Train a learned method with restorative sampling; resumes from its latest checkpoint."""
     from fagl_bench import door
-    from fagl_bench.bench.train import train as run_training
+    from fagl_bench.protocol.train import train as run_training
     from fagl_bench.render import print_training, train_progress
+    from fagl_bench.report.figures import training_curve
 
-    fields = door.overrides(sets, delta=delta, inputs=inputs, feedback=feedback, angles=angles)
+    fields = door.overrides(sets, delta=delta)
     options = dict(stage=stage, grasps=grasps, net=net, seed=seed, checkpoint_every=checkpoint_every, explore=explore)
     options.update(profile=profile, success=success, camera_noise=camera_noise)
     config = door.training(method, fields, **options)  # validated before the bar
@@ -340,6 +333,7 @@ def train(
             options = dict(on_grasp=advance, workers=workers, wait=wait, device=device, force=force)
             result = run_training(config, results, **options)
             print_training(result, config)
+            training_curve(result, config)
     except KeyboardInterrupt:
         err_console.print("interrupted: run the same command again to resume from the latest checkpoint")
         raise typer.Exit(code=130) from None

@@ -12,6 +12,7 @@ from typing import Annotated, Optional
 import typer
 
 from fagl_bench import options as opt
+from fagl_bench.names import SUBJECT
 from fagl_bench.norms import DEFAULT_DEG_NORM
 
 FolderOption = Optional[Path]  # noqa: UP045 - typer reads the annotation
@@ -39,7 +40,7 @@ def scenes(
     camera_noise: opt.CameraNoiseOption = "none",
 ) -> None:
     """Build a scene, write its color and depth heightmaps (PNG) and its scene file (JSON)."""
-    from fagl_bench.bench.snapshot import snapshot_scene
+    from fagl_bench.protocol.snapshot import snapshot_scene
     from fagl_bench.render_inspect import print_scene
 
     print_scene(snapshot_scene(scenario, objects, seed, out, fit_gripper, camera_noise), seed, preview)
@@ -61,20 +62,20 @@ def networks(
 ) -> None:
     """List the published networks (method, study, budget, rule, camera, seed, size, SHA-256): the
     trained runs that `run`, `ablate` and `reproduce` evaluate without training."""
-    from fagl_bench.bench.networks import listing, published
+    from fagl_bench.protocol.networks import listing, published
     from fagl_bench.render_inspect import print_networks
 
     print_networks(listing(published()), as_json)
 
 
 def latency(
-    method: Annotated[str, typer.Option(help="Method to time.")] = "fagl",
+    method: Annotated[str, typer.Option(help="Method to time.")] = SUBJECT,
     net: opt.NetOption = "lite",
     calls: Annotated[int, typer.Option(help="Timed calls after warm-up (at least 50).")] = 60,
     device: opt.DeviceOption = "auto",
 ) -> None:
     """Median and p90 milliseconds per decision (observation in, grasp out)."""
-    from fagl_bench.bench.latency import measure_latency
+    from fagl_bench.protocol.latency import measure_latency
     from fagl_bench.render_inspect import print_latency
 
     print_latency(method, measure_latency(method, net=net, calls=calls, device=device))

@@ -136,3 +136,33 @@ TEST_SEED_BASE = 1_000_000
 # from the depth image alone: random's and FC-GQ-CNN's sampling, the grasp space of `--explore
 # parts`).
 PART_HEIGHT_M = 0.003
+
+
+@dataclass(frozen=True)
+class GripperConfig:
+    max_opening_m: float = 0.085
+    finger_length_m: float = 0.055  # from the palm's underside to the fingertip
+    finger_thickness_m: float = 0.008  # along the closing direction
+    finger_width_m: float = 0.020
+    palm_half_extents_m: tuple[float, float, float] = (0.0625, 0.015, 0.012)
+    palm_mass_kg: float = 0.6
+    finger_mass_kg: float = 0.05
+    finger_force_n: float = 40.0
+    finger_speed_mps: float = 0.30
+    center_lead_m: float = 0.0005
+    pad_friction: float = 1.5
+    constraint_force_n: float = 400.0
+    home: tuple[float, float, float] = (0.0, 0.42, 0.40)  # out of the camera's view
+    move_speed_mps: float = 0.50
+    lift_height_m: float = 0.06  # the approach height l above the grasp point T
+    grasp_depth_m: float = 0.022  # how far below the surface at (x, y) the fingertips go
+    min_tip_height_m: float = 0.002  # fingertips never aimed lower than this above the floor
+
+
+@dataclass(frozen=True)
+class RssConfig:
+    clearance_m: float = 0.03  # free-space jumps end this far above the highest point seen
+    lift_check_m: float = 0.02  # a part counts as lifted if it rose this much
+    move_steps: int = 400  # cap per straight-line move
+    settle_steps: int = 480  # cap on letting the scene come to rest before O^+
+    success: str = "strict"  # the success rule: strict or paper (SUCCESS_RULES)

@@ -1,17 +1,17 @@
 """Resolved once, at the door: the command line's names and texts turned into run configurations.
 
 A method name (or `module:attr`) becomes its MethodSpec here, `--set FIELD=VALUE` texts and the
-shorthands (`--delta`, `--inputs`, `--feedback`, `--angles`) become the overrides of the
-method's config fields, and the configurations made from them are validated before anything is
-trained, drawn or written. Everything below receives these objects and looks no name up again.
+shorthand `--delta` become the overrides of the method's config fields (its components and
+controls are fields like any other: `--set inputs=rgb`), and the configurations made from them
+are validated before anything is trained, drawn or written. Everything below receives these
+objects and looks no name up again.
 """
 
 from __future__ import annotations
 
 from fagl_bench import knobs
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.registry import method_spec
 
 

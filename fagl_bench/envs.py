@@ -9,17 +9,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE
+from fagl_bench.config import DEFAULT_WORLD, TEST_SEED_BASE, RssConfig
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import N_ANGLES
+from fagl_bench.names import SUCCESS_RULES, check_noise
 from fagl_bench.norms import DEFAULT_DEG_NORM
+from fagl_bench.protocol.episode import PROTOCOL, Episode
 from fagl_bench.quality import FeedbackConfig
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera
-from fagl_bench.sim.noise import check_noise
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.rss import SUCCESS_RULES, RestorativeExecutor, RssConfig
-from fagl_bench.sim.scenes import generate_scene, load_scenario
+from fagl_bench.sim.rss import RestorativeExecutor
+from fagl_bench.sim.scenes import generate_scene
 from fagl_bench.sim.world import World
 
 ENV_ID = "fagl_bench/RestorativeGrasp-v0"
@@ -42,7 +43,7 @@ class RestorativeGraspEnv(gym.Env):
 
     ## Episode End
     Terminated when no part is left in the workspace; truncated after 10 failed grasps in a row
-    (the evaluation protocol's episode, `fagl_bench.bench.episode`). Each episode is a fresh scene
+    (the evaluation protocol's episode, `fagl_bench.protocol.episode`). Each episode is a fresh scene
     drawn from training seeds (below the test seeds) by ``self.np_random``.
 
     ``success`` is the success rule that sets g (``strict`` or ``paper``, as ``--success``);

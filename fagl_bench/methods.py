@@ -18,9 +18,9 @@ from typing import Protocol
 
 import numpy as np
 
-from fagl_bench.config import DEFAULT_WORLD, WorkspaceConfig
+from fagl_bench.config import DEFAULT_WORLD, GripperConfig, WorkspaceConfig
 from fagl_bench.errors import FaglError
-from fagl_bench.sim.gripper import GripperConfig
+from fagl_bench.pixel_grasp import grasp_at_pixel
 from fagl_bench.types import Attempt, Grasp, Observation
 
 N_ANGLES = 18  # rotation channels: one per 20 degrees over 360 (the paper's C = 18)
@@ -33,7 +33,7 @@ class Method(Protocol):
     have `record`, `update`, `save`, `load`, `epsilon`,
     `last_explored` and `label(attempt) -> float` (the feedback their samples carry, logged while
     training); a policy-free learner (`offline_data`) has `training_grasp`, `labelled_sample` and
-    `learn_from` instead of `record` (bench/collect.py)."""
+    `learn_from` instead of `record` (protocol/collect.py)."""
 
     name: str
     context: MethodContext
@@ -80,8 +80,6 @@ class MethodContext:
 
     def grasp_at(self, obs: Observation, row: int, col: int, angle_index: int, n_angles: int = N_ANGLES) -> Grasp:
         """The grasp at a heightmap cell and angle index (of `n_angles` over 360 degrees)."""
-        from fagl_bench.sim.rss import grasp_at_pixel
-
         return grasp_at_pixel(obs.depth, row, col, angle_index, n_angles, self.workspace, self.gripper)
 
 
@@ -124,6 +122,31 @@ class RetryMemory:
 
 
 @dataclass(frozen=True)
+class Variant:
+    """A field of a method's config that is one of its components or controls: its value alone
+    names a run (`__rgb`, not `__inputs=rgb`), and the rows record it in a column of their own."""
+
+    field: str
+    column: str  # the rows' column
+    choices: tuple[str, ...]  # its values, the method as published first
+
+    @property
+    def default(self) -> str:
+        return self.choices[0]
+
+
+@dataclass(frozen=True)
+class Cost:
+    """What a method costs on 2 cores (lite nets), for a study's time estimate: seconds per
+    training grasp alone on both cores, per grasp with two trainings side by side on one core
+    each, and per decision at evaluation."""
+
+    train_s: float = 1.0
+    train_one_core_s: float = 1.0
+    decide_s: float = 0.02
+
+
+@dataclass(frozen=True)
 class MethodSpec:
     """Everything about a method in one place: how to build it, its hyperparameters' class, what
     it sees and learns from, and the training defaults the harness applies to it."""
@@ -138,9 +161,12 @@ class MethodSpec:
     explores: bool = False  # epsilon-greedy training grasps: its config takes epsilon_decay and grasp_on_parts
     offline_data: bool = False  # training data independent of its policy: workers may play its scenes
     privileged: bool = False  # may read the simulator (the oracle); keeps the world in its context
-    # config fields whose value alone names a run (`__rgb`, not `__inputs=rgb`), each with the row
-    # column that records it: FAGL's components, as run ids and rows have named them since 0.4
-    tags: tuple[tuple[str, str], ...] = ()
+    # its components and controls (FAGL's since 0.4), in the order run ids name them
+    variants: tuple[Variant, ...] = ()
+    # the trainings a study adds beside the method as published (`reproduce`), each the config
+    # fields it sets: FAGL's Table III tolerances, its components switched off, its control
+    study_variants: tuple[tuple[tuple[str, object], ...], ...] = ()
+    cost: Cost = Cost()
     origin: str = "fagl-bench"  # where it comes from: a plugin's distribution, or the `module:attr` named
 
     @property

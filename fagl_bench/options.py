@@ -92,18 +92,6 @@ AgainstOption = Annotated[
 PublishOption = Annotated[
     bool, typer.Option("--networks", help="Also publish every trained run's weights and card into INTO/networks/.")
 ]
-InputsOption = Annotated[
-    Optional[str],  # noqa: UP045
-    typer.Option(help="FAGL's inputs: rgbd (RA-Net as published) or rgb (no depth encoder; --set inputs=...)."),
-]
-FeedbackOption = Annotated[
-    Optional[str],  # noqa: UP045
-    typer.Option(help="FAGL's feedback: adg (Eq. 9) or binary (1 for a success, 0 otherwise; --set feedback=...)."),
-]
-AnglesOption = Annotated[
-    Optional[str],  # noqa: UP045
-    typer.Option(help="FAGL's angle head: channels (RA-Net's 18) or turned (one on 18 turned inputs; --set angles=)."),
-]
 GridOption = Annotated[
     list[str],
     typer.Option(help="A field of the method's config and its values: FIELD=V1,V2 (repeat); the first is the base."),

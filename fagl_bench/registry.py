@@ -20,7 +20,7 @@ import warnings
 from dataclasses import replace
 
 from fagl_bench.errors import FaglError, PluginWarning
-from fagl_bench.methods import Method, MethodContext, MethodSpec
+from fagl_bench.methods import Cost, Method, MethodContext, MethodSpec, Variant
 
 ENTRY_POINTS = "fagl_bench.methods"
 NAME = re.compile(r"[A-Za-z0-9]+(_[A-Za-z0-9]+)*")
@@ -50,34 +50,49 @@ _built_in(MethodSpec(
     "fagl", "fagl_bench.fagl:FaglMethod",
     "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
     config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True,
-    tags=(("inputs", "inputs"), ("feedback", "feedback_kind"), ("angles", "angles")),
+    variants=(
+        Variant("inputs", "inputs", ("rgbd", "rgb")),  # RA-Net's depth encoder, or none (7.19)
+        Variant("feedback", "feedback_kind", ("adg", "binary")),  # Eq. 9, or success alone (7.19)
+        Variant("angles", "angles", ("channels", "turned")),  # 18 angle channels, or one on turned inputs
+    ),
+    study_variants=(
+        (("delta", 0.5),), (("delta", 2.0),),  # Table III
+        (("feedback", "binary"),), (("inputs", "rgb"),), (("inputs", "rgb"), ("feedback", "binary")),
+        (("angles", "turned"),),
+    ),
+    cost=Cost(0.51, 0.87),
 ))
 _built_in(MethodSpec(
     "vgl", "baselines.vgl:VglMethod",
     "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD", "RGB-D", "binary (success)",
     config="baselines.vgl:VglConfig", explores=True,
+    cost=Cost(1.1, 1.05, 0.16),
 ))
 _built_in(MethodSpec(
     "ain", "baselines.ain:AinMethod",
     "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels", "RGB",
     "binary, corrective relabelling",
     config="baselines.ain:AinConfig", explores=True,
+    cost=Cost(1.1, 1.1, 0.2),
 ))
 _built_in(MethodSpec(
     "aspn", "baselines.aspn:AspnMethod",
     "ASPN-style: one pass from RGB to an affordance over (position, angle)", "RGB", "binary (success)",
     config="baselines.aspn:AspnConfig", explores=True,
+    cost=Cost(0.43, 0.71),
 ))
 _built_in(MethodSpec(
     "fcgqcnn", "baselines.fcgqcnn:FcGqcnnMethod",
     "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4", "depth",
     "analytic antipodal labels",
     config="baselines.fcgqcnn:FcGqcnnConfig", offline_data=True,
+    cost=Cost(0.45, 0.5, 1.3),
 ))
 _built_in(MethodSpec(
     "oracle", "baselines.references:OracleMethod",
     "analytic antipodal choice on the true geometry (the ceiling)", "simulator state", "none",
     privileged=True,
+    cost=Cost(decide_s=0.09),
 ))
 
 
@@ -95,6 +110,23 @@ def method_spec(name: str) -> MethodSpec:
     if name not in registry:
         raise FaglError(f"unknown method '{name}': choose one of {', '.join(registry)}, or give module:attr")
     return registry[name]
+
+
+def variant_columns() -> tuple[str, ...]:
+    """The rows' variant columns: every built-in method's, in registration order (a row of a
+    method without them holds ''), so the schema does not change with the plugins installed."""
+    return tuple(dict.fromkeys(v.column for spec in REGISTRY.values() if spec.name in BUILT_IN for v in spec.variants))
+
+
+def variant_defaults() -> dict[str, dict[str, str]]:
+    """Per method (plugins included), each variant column and its value as the method is published."""
+    return {name: {v.column: v.default for v in spec.variants} for name, spec in methods().items() if spec.variants}
+
+
+def variant_values() -> set[str]:
+    """Every value of a variant that is not the method as published (`rgb`, `binary`, `turned`):
+    a label naming one is a component ablation's or a control's."""
+    return {value for spec in methods().values() for v in spec.variants for value in v.choices[1:]}
 
 
 def make_method(name: str, context: MethodContext, config: object | None = None) -> Method:

@@ -36,7 +36,7 @@ def print_published(network) -> None:
 
 def summary_table(summary, which: str, reference: dict | None, key) -> None:
     """Print a Table I-III summary with intervals (and the paper's rows beside ours)."""
-    from fagl_bench.bench.tables import format_cell, object_set_name
+    from fagl_bench.report.tables import format_cell, object_set_name
 
     objects = object_set_name(summary.objects)
     title = (
@@ -75,7 +75,7 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
 
 def print_versus(table, fmt: str) -> None:
     """`table --versus`: the reference minus each peer, per metric, with the verdict."""
-    from fagl_bench.bench.versus import METRICS, format_difference, to_markdown
+    from fagl_bench.report.versus import METRICS, format_difference, to_markdown
 
     if fmt != "rich":
         print(table.to_csv(index=False) if fmt == "csv" else to_markdown(table), end="\n" if fmt != "csv" else "")
@@ -99,7 +99,7 @@ EFFECT_TITLES = {
 
 def print_effects(effects) -> None:
     """Differences between FAGL variants (`ablation.effects`): what a component or a tolerance does."""
-    from fagl_bench.bench.versus import format_difference
+    from fagl_bench.report.versus import format_difference
 
     what = effects.columns[0]  # "component", "delta" or "field"
     out = Table(title=f"{EFFECT_TITLES[what]}: difference [95 % interval] verdict", box=box.SIMPLE_HEAD)
@@ -113,7 +113,7 @@ def print_effects(effects) -> None:
 
 def print_outcomes(shares, fmt: str) -> None:
     """`table --by outcome` in the format asked for."""
-    from fagl_bench.bench.tables import outcomes_markdown
+    from fagl_bench.report.tables import outcomes_markdown
 
     if fmt == "rich":
         outcome_table(shares)
@@ -176,10 +176,11 @@ def print_training(result, config) -> None:
 
 
 def print_study_plan(jobs, results, workers: int, what: str) -> None:
-    from fagl_bench.bench import study
+    from fagl_bench.protocol.jobs import job_done, remaining_s
+    from fagl_bench.report import study
 
-    left = study.remaining_s(jobs, results, workers=workers)
-    todo = sum(not study.job_done(j, results) for j in jobs)
+    left = remaining_s(jobs, results, workers=workers)
+    todo = sum(not job_done(j, results) for j in jobs)
     out = Table(box=box.SIMPLE_HEAD)
     for column in ("method as tabled", "seeds", "trainings", "evaluations"):
         out.add_column(column, no_wrap=True)
@@ -205,7 +206,7 @@ def print_study(wall_s: float, folder) -> None:
 @contextmanager
 def run_progress(config) -> Iterator[tuple]:
     """A bar for one evaluation run: yields (on_attempt, on_train_grasp) callbacks for `run_benchmark`."""
-    from fagl_bench.bench.tables import object_set_name
+    from fagl_bench.report.tables import object_set_name
 
     label = f"{config.label} / {config.scenario} / {object_set_name(config.objects)}"
     total = config.attempts

@@ -34,7 +34,7 @@ def print_objects(object_set, as_json: bool) -> None:
 
 def print_methods(specs, config=None) -> None:
     """`fagl-bench methods`: every registered method, or (`config`, a spec) one method's config."""
-    from fagl_bench.bench.profiles import protocol_fields
+    from fagl_bench.protocol.profiles import protocol_fields
 
     shown = methods_table(specs) if config is None else config_table(config, protocol_fields(config))
     wide(160 if config is None else 120).print(shown)

@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench import networks
 from fagl_bench.cli import app
+from fagl_bench.protocol import networks
 
 from .test_cli import assert_one_line_error
 

@@ -3,10 +3,11 @@ import pytest
 
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.quality import binarize
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.bullet import p
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 
 WS = DEFAULT_WORLD.workspace
 

@@ -13,10 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 from fagl_bench.assess import assess
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.run import run_benchmark
 from fagl_bench.cli import app
 from fagl_bench.norms import DEG_NORMS
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
 from tests.test_cli import assert_one_line_error
 
 runner = CliRunner()

@@ -6,11 +6,12 @@ import pandas as pd
 import pytest
 import torch
 
-from fagl_bench.bench.collect import SceneCollector
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import checkpoint_dir, final_checkpoint, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import load_checkpoint
+from fagl_bench.protocol.checkpoints import checkpoint_dir, final_checkpoint
+from fagl_bench.protocol.collect import SceneCollector
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import train
 
 # 6 blocks + 6 seen grasps: both stages, so the hand-over between stages is covered too
 CONFIG = TrainConfig("fcgqcnn", "smoke", grasps=6, checkpoint_every=4)

@@ -1,4 +1,4 @@
-"""FAGL's components: --inputs rgbd|rgb, --feedback adg|binary and the --angles control (docs/design.md 7.19)."""
+"""FAGL's components: --set inputs=rgbd|rgb, feedback=adg|binary and the angles control (docs/design.md 7.19)."""
 
 import json
 import re
@@ -7,13 +7,12 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.ablation import component_grid, field_effects, variants
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.ranet import NETS, RANet
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.registry import method_spec
+from fagl_bench.report.ablation import component_grid, field_effects, variants
 
 from .helpers import make_attempt
 from .test_cli import assert_one_line_error
@@ -110,7 +109,7 @@ def _fagl_rows(delta: float, successes: list[int], deg_norm: str = "local-tol"):
 def test_tolerance_effects_are_each_delta_minus_delta_one():
     import pandas as pd
 
-    from fagl_bench.bench.ablation import effects_markdown, tolerance_effects
+    from fagl_bench.report.ablation import effects_markdown, tolerance_effects
 
     rows = pd.concat(
         [
@@ -134,7 +133,7 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
 def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_channels():
     import pandas as pd
 
-    from fagl_bench.bench.tables import paper_label, published
+    from fagl_bench.report.tables import paper_label, published
 
     fagl = method_spec("fagl")
     grid = component_grid(fagl, ["inputs", "feedback", "angles"])

@@ -143,9 +143,9 @@ def test_mu_min_across_a_boxs_corner_is_large(world):
 
 
 def test_rows_carry_every_deg_and_the_truth(tmp_path):
-    from fagl_bench.bench.evaluate import EvalConfig
-    from fagl_bench.bench.run import run_benchmark
-    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.protocol.run import run_benchmark
+    from fagl_bench.protocol.runs import EvalConfig
+    from fagl_bench.protocol.store import ResultStore
 
     config = EvalConfig("oracle", "scattered", attempts=3)
     run_benchmark(config, tmp_path)
@@ -158,7 +158,7 @@ def test_rows_carry_every_deg_and_the_truth(tmp_path):
 def test_the_default_rule_passes_over_a_binary_label_however_well_it_ranks():
     import pandas as pd
 
-    from fagl_bench.bench.deg_check import TRUTHS, best_normalization, label_bits
+    from fagl_bench.report.deg_check import TRUTHS, best_normalization, label_bits
 
     labels = pd.DataFrame({0.5: [0.0, 0.2, 0.1], 1.75: [0.5, 0.3, 0.9], 2.0: [0.5, 0.5, 0.0]}, index=["a", "b", "c"])
     bits = label_bits(labels)

@@ -8,12 +8,13 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import final_checkpoint, load_trained, train
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import load_checkpoint
 from fagl_bench.learning.device import precision, resolve_device
+from fagl_bench.protocol.checkpoints import final_checkpoint
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import load_trained, train
 
 from .test_cli import assert_one_line_error
 

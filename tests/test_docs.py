@@ -100,7 +100,7 @@ def test_the_paper_budget_versus_table_is_the_committed_study():
 @pytest.mark.parametrize("study", ["paper", "quick-paper", "quick-redraw"])
 def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
     # these studies ship their rows: Tables I and II are `table` over them, not an older draw
-    from fagl_bench.bench.tables import stored_table, to_csv
+    from fagl_bench.report.tables import stored_table, to_csv
 
     folder = ROOT / "results" / "studies" / study
     for objects, number in (("seen", "I"), ("unseen", "II")):
@@ -110,8 +110,8 @@ def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
     # results/studies/noise ships its rows (a results folder, no checkpoints): the committed
     # robustness table is `table --by camera` over them, not numbers typed in
-    from fagl_bench.bench import robustness
-    from fagl_bench.bench.tables import stored_rows
+    from fagl_bench.report import robustness
+    from fagl_bench.report.tables import stored_rows
 
     folder = ROOT / "results" / "studies" / "noise"
     rows = stored_rows(folder)

@@ -6,16 +6,18 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import checkpoint_dir, final_checkpoint, load_trained, train
 from fagl_bench.cli import app
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.checkpoint import load_checkpoint
 from fagl_bench.learning.dqn import DQNConfig
 from fagl_bench.methods import MethodContext
+from fagl_bench.protocol.checkpoints import checkpoint_dir, final_checkpoint
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import load_trained, train
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 from fagl_bench.types import Observation
 from tests.helpers import make_attempt
 
@@ -63,6 +65,10 @@ def test_resume_after_interruption_reaches_the_budget_without_repeats_or_losses(
     state = load_checkpoint(final_checkpoint(results, SMOKE), "fagl")["state"]
     assert state["replay"]["count"] == 20 and state["grasps_seen"] == 20
     assert state["replay"]["color"].shape[0] == 20
+    from fagl_bench.report.figures import training_curve
+
+    assert training_curve(first, SMOKE) is None  # an interrupted run has no curve of its own yet
+    assert training_curve(second, SMOKE) == checkpoint_dir(results, SMOKE) / "learning_curve.png"
     assert (checkpoint_dir(results, SMOKE) / "learning_curve.png").stat().st_size > 1000
 
 
@@ -132,7 +138,7 @@ def test_train_rejects_bad_input(tmp_path):
 
 
 def test_a_corrupt_checkpoint_gets_a_clear_error(tmp_path):
-    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.protocol.store import ResultStore
 
     ResultStore.open(tmp_path)
     config = TrainConfig(profile="smoke")
@@ -149,7 +155,7 @@ def test_a_corrupt_checkpoint_gets_a_clear_error(tmp_path):
 def test_latency_times_the_decision():
     import time
 
-    from fagl_bench.bench.latency import measure_latency
+    from fagl_bench.protocol.latency import measure_latency
 
     class Slow:  # a decision that takes 20 ms
         def act(self, obs, explore=False):

@@ -15,11 +15,11 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.store import ResultStore
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore
 
 from .test_cli import assert_one_line_error
 
@@ -53,7 +53,7 @@ def test_the_lock_of_a_writer_killed_while_holding_it_is_taken_over(tmp_path):
     config = EvalConfig("random", "single", attempts=2)
     store = ResultStore.open(tmp_path)
     holder = (
-        "import sys, time\nfrom fagl_bench.bench.store import ResultStore\n"
+        "import sys, time\nfrom fagl_bench.protocol.store import ResultStore\n"
         f"with ResultStore.open({str(tmp_path)!r}).lock({config.run_id!r}):\n"
         "    print('held', flush=True); time.sleep(600)\n"
     )
@@ -70,15 +70,16 @@ def test_the_lock_of_a_writer_killed_while_holding_it_is_taken_over(tmp_path):
 def test_a_damaged_file_error_survives_the_trip_back_from_a_worker(tmp_path):
     import pickle
 
-    from fagl_bench.bench.store import DamagedFile
+    from fagl_bench.protocol.store import DamagedFile
 
     error = pickle.loads(pickle.dumps(DamagedFile(tmp_path / "log.parquet", "truncated", "delete it")))
     assert str(error) == f"{tmp_path / 'log.parquet'} is damaged (truncated); delete it"
 
 
 def test_a_checkpoint_of_another_version_is_refused(tmp_path):
-    from fagl_bench.bench.profiles import TrainConfig
-    from fagl_bench.bench.train import final_checkpoint, load_trained
+    from fagl_bench.protocol.checkpoints import final_checkpoint
+    from fagl_bench.protocol.runs import TrainConfig
+    from fagl_bench.protocol.train import load_trained
 
     config = TrainConfig("aspn", "smoke", stage="blocks", grasps=2)
     config.build().save(final_checkpoint(tmp_path, config), {"train_config": __import__("dataclasses").asdict(config)})
@@ -139,8 +140,9 @@ def test_a_training_writes_tensorboard_scalars_that_read_back(tmp_path):
     pytest.importorskip("tensorboard")
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    from fagl_bench.bench.profiles import TrainConfig
-    from fagl_bench.bench.train import checkpoint_dir, train
+    from fagl_bench.protocol.checkpoints import checkpoint_dir
+    from fagl_bench.protocol.runs import TrainConfig
+    from fagl_bench.protocol.train import train
 
     config = TrainConfig("fcgqcnn", "smoke", stage="blocks", grasps=4, checkpoint_every=2)
     result = train(config, tmp_path)
@@ -154,8 +156,8 @@ def test_a_training_writes_tensorboard_scalars_that_read_back(tmp_path):
 
 
 def test_a_truncated_final_checkpoint_is_caught_by_train_and_reproduce_and_force_retrains(tmp_path):
-    from fagl_bench.bench.profiles import TrainConfig
-    from fagl_bench.bench.train import final_checkpoint
+    from fagl_bench.protocol.checkpoints import final_checkpoint
+    from fagl_bench.protocol.runs import TrainConfig
 
     args = ["--method", "aspn", "--profile", "smoke", "--results", str(tmp_path)]
     assert invoke("train", *args, "--grasps", "2", "--stage", "blocks").exit_code == 0

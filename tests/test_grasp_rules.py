@@ -8,13 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fagl_bench.bench.versus import compare
-from fagl_bench.config import WorkspaceConfig
+from fagl_bench.config import GripperConfig, WorkspaceConfig
+from fagl_bench.pixel_grasp import grasp_at_pixel
 from fagl_bench.quality import FeedbackConfig
+from fagl_bench.report.versus import compare
 from fagl_bench.sim.camera import _fill_aliasing_holes
-from fagl_bench.sim.gripper import GripperConfig
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.rss import RestorativeExecutor, grasp_at_pixel
+from fagl_bench.sim.rss import RestorativeExecutor
 from fagl_bench.types import Grasp
 
 # --- grasp_at_pixel: fingertips 22 mm below the surface, at least 2 mm above the floor, the palm

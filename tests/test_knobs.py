@@ -11,10 +11,10 @@ import pytest
 from typer.testing import CliRunner
 
 from fagl_bench import knobs
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import PROTOCOL_FIELDS, TrainConfig
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol.profiles import PROTOCOL_FIELDS
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 
 from .test_cli import assert_one_line_error
 from .test_registry import registered  # noqa: F401 - the throw-away learner 'tallest' as a fixture

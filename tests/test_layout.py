@@ -82,3 +82,50 @@ def test_the_cli_parses_and_prints_only():
         imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         assert not imported & {"torch", "pybullet", "pandas", "numpy", "cv2", "rich"}, name
+
+
+def reached_from(start: str, graph: dict[str, set[str]]) -> set[str]:
+    seen, todo = set(), [start]
+    while todo:
+        for nxt in graph.get(todo.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
+def third_party(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    return names | {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+
+
+def test_the_report_reaches_neither_the_simulator_nor_torch():
+    """Every import a report module makes, at any depth and inside functions too, stays out of
+    fagl_bench.sim and fagl_bench.learning and never names torch or PyBullet."""
+    known = modules()
+    graph = {name: imports_of(path, known) - {name} for name, path in known.items()}
+    report = [name for name in known if name.startswith("fagl_bench.report.")]
+    assert len(report) >= 10
+    for name in report:
+        reached = reached_from(name, graph) | {name}
+        assert not {m for m in reached if m.startswith(("fagl_bench.sim", "fagl_bench.learning"))}, name
+        assert not set().union(*(third_party(known[m]) for m in reached)) & {"torch", "pybullet"}, name
+
+
+def test_the_protocol_reads_no_report():
+    known = modules()
+    for name, path in known.items():
+        if name.startswith("fagl_bench.protocol."):
+            assert not {m for m in imports_of(path, known) if m.startswith("fagl_bench.report")}, name
+
+
+def test_importing_the_report_loads_neither_pybullet_nor_torch():
+    import subprocess
+    import sys
+
+    report = sorted(p.stem for p in (ROOT / "fagl_bench" / "report").glob("*.py") if p.stem != "__init__")
+    code = "import sys\n" + "".join(f"import fagl_bench.report.{m}\n" for m in report)
+    code += "print(sorted(m for m in ('torch', 'pybullet') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]"

@@ -197,7 +197,7 @@ def test_epsilon_follows_half_times_0_9998_to_the_t_with_a_floor_of_0_1():
 
 
 def test_training_scenes_cycle_single_scattered_cluttered():
-    from fagl_bench.bench.profiles import PROFILES, Stage
+    from fagl_bench.protocol.profiles import PROFILES, Stage
 
     mixed = Stage("blocks", "mixed", 9)
     assert [mixed.scenario_of(i) for i in range(5)] == ["single", "scattered", "cluttered", "single", "scattered"]

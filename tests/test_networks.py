@@ -1,4 +1,4 @@
-"""Published networks (bench/networks.py): weights only, sealed, loaded without running code, and
+"""Published networks (protocol/networks.py): weights only, sealed, loaded without running code, and
 evaluated to exactly the rows their own checkpoint gives."""
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench import networks
-from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.publish import publish_new
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.train import train
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol import networks
+from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+from fagl_bench.protocol.publish import publish_new
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
+from fagl_bench.protocol.train import train
 
 from .test_cli import assert_one_line_error
 
@@ -239,7 +239,7 @@ def test_retrain_trains_its_own_where_a_network_is_published(studies, tmp_path):
 def test_a_published_network_is_never_replaced(trained, studies):
     own, _ = trained
     with pytest.raises(networks.NetworkError, match="is published already"):
-        from fagl_bench.bench.publish import publish_trained
+        from fagl_bench.protocol.publish import publish_trained
 
         publish_trained(own, TRAININGS["fagl"], studies / "mini")
 
@@ -262,7 +262,7 @@ PUBLISHED = networks.published()
 def test_every_committed_network_is_sealed_and_evaluated_in_its_study(network):
     networks.check_sealed(network)
     assert network.card["version"] == __import__("fagl_bench").__version__
-    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.protocol.store import ResultStore
 
     store = ResultStore.open(network.path.parent.parent, create=False)
     evaluated = []
@@ -289,7 +289,7 @@ def _trained_run(config: dict) -> str | None:
 
 @pytest.mark.parametrize("study", sorted({n.study for n in PUBLISHED}))
 def test_every_learned_run_of_a_study_with_networks_has_its_network(study):
-    from fagl_bench.bench.store import ResultStore
+    from fagl_bench.protocol.store import ResultStore
 
     folder = networks.STUDIES / study
     store = ResultStore.open(folder, create=False)
@@ -319,7 +319,7 @@ def test_the_main_job_on_a_fresh_folder_gives_the_published_rows(tmp_path):
 
 
 def test_reproduce_counts_a_published_training_as_done(studies, tmp_path):
-    from fagl_bench.bench.study import Job, job_done
+    from fagl_bench.protocol.jobs import Job, job_done
 
     published, other = TrainConfig("fagl", "smoke"), TrainConfig("fagl", "smoke", seed=1)
     _publish_as(weights_file(studies, "fagl"), published)
@@ -337,7 +337,7 @@ def test_a_card_missing_its_seal_is_one_error(studies):
 
 
 def test_a_training_of_ones_own_under_way_comes_before_a_published_network(studies, tmp_path):
-    from fagl_bench.bench.train import checkpoint_dir, published_source
+    from fagl_bench.protocol.checkpoints import checkpoint_dir, published_source
 
     config = TRAININGS["fcgqcnn"]
     assert published_source(tmp_path, config) is not None

@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
-from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.cli import app
+from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.sim.noise import CameraNoise
 from tests.test_cli import assert_one_line_error
 
@@ -147,7 +147,7 @@ def reference_rows(label: str, moved: list[float], deg: list[float]) -> pd.DataF
 
 
 def test_clean_lifts_are_read_per_noise_model():
-    from fagl_bench.bench.noise_check import by_model, clean_lifts
+    from fagl_bench.report.noise_check import by_model, clean_lifts
 
     rows = pd.concat([
         reference_rows("oracle@norm", [0.5, 0.2, 3.0, 0.9], [0.0, 0.1, 0.5, 0.3]),
@@ -162,9 +162,9 @@ def test_clean_lifts_are_read_per_noise_model():
 
 
 def test_noisy_rows_are_named_apart_and_compared_only_with_rows_through_the_same_camera():
-    from fagl_bench.bench.outputs import noise_of_run, study_folder
-    from fagl_bench.bench.tables import noise_of, paper_label, without_noise
-    from fagl_bench.bench.versus import compare
+    from fagl_bench.report.outputs import noise_of_run, study_folder
+    from fagl_bench.report.tables import noise_of, paper_label, without_noise
+    from fagl_bench.report.versus import compare
     from tests.test_tables import study
 
     assert noise_of("ain-lite-quick-d1-dex@kinect") == ("dex", "kinect") and noise_of("oracle") == ("", "")
@@ -184,9 +184,10 @@ def test_noisy_rows_are_named_apart_and_compared_only_with_rows_through_the_same
 
 
 def test_a_training_through_noise_is_its_own_run_and_evaluated_by_name(tmp_path, monkeypatch):
-    from fagl_bench.bench.run import run_benchmark
-    from fagl_bench.bench.train import checkpoint_dir, train
     from fagl_bench.learning.checkpoint import load_checkpoint
+    from fagl_bench.protocol.checkpoints import checkpoint_dir
+    from fagl_bench.protocol.run import run_benchmark
+    from fagl_bench.protocol.train import train
     from fagl_bench.registry import REGISTRY
     from tests.test_registry import SPEC
 
@@ -226,7 +227,7 @@ def camera_rows(label: str, g: list[int], a: list[float], seeds=3) -> pd.DataFra
 
 
 def test_the_drop_is_noisy_minus_clean_on_the_same_checkpoints_and_the_recovery_noisy_training_minus_clean():
-    from fagl_bench.bench.robustness import clean_camera, clean_training, drops, recovery
+    from fagl_bench.report.robustness import clean_camera, clean_training, drops, recovery
 
     assert clean_camera("ain-lite-quick-d1@dex") == "ain-lite-quick-d1"
     assert clean_camera("fagl-lite-quick-d1-dex@kinect (hw)") == "fagl-lite-quick-d1-dex (hw)"
@@ -253,7 +254,7 @@ def test_the_drop_is_noisy_minus_clean_on_the_same_checkpoints_and_the_recovery_
 
 
 def test_the_drop_compares_the_seeds_both_sides_have():
-    from fagl_bench.bench.robustness import drops
+    from fagl_bench.report.robustness import drops
 
     clean = camera_rows("ain-lite-quick-d1", [1] * 10, [0.9] * 10)
     clean.loc[clean["seed"] == 1, "g"] = False  # seed 1: 0 of 10 through a perfect camera

@@ -11,11 +11,11 @@ from torch import nn
 from baselines.ain import BACKGROUND, GRASPABLE, IGNORE, UNGRASPABLE, AinMethod, line_targets
 from baselines.fcgqcnn import CROP_PX, GQCNN, depth_bins
 from baselines.vgl import VGL_NETS, VglMethod, VglNet
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.train import load_trained, train
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.rotations import crop, rotate_pixel
 from fagl_bench.methods import MethodContext
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.train import load_trained, train
 from fagl_bench.registry import REGISTRY, make_method, method_spec
 from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.types import Attempt, Observation

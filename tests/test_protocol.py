@@ -10,17 +10,18 @@ import pytest
 from typer.testing import CliRunner
 
 from fagl_bench import __version__
-from fagl_bench.bench.episode import PROTOCOL, Episode, Protocol
-from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, evaluate
-from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.train import final_checkpoint
 from fagl_bench.cli import app
 from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import FaglError
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.methods import MethodContext, RetryMemory
+from fagl_bench.protocol.checkpoints import final_checkpoint
+from fagl_bench.protocol.episode import PROTOCOL, Episode, Protocol
+from fagl_bench.protocol.evaluate import SceneRunner, evaluate
+from fagl_bench.protocol.profiles import training_scene_seed
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
+from fagl_bench.protocol.store import ResultStore
 from fagl_bench.quality import FeedbackConfig
 from fagl_bench.registry import make_method
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate
@@ -150,7 +151,7 @@ def test_a_learned_method_on_two_workers_gives_the_serial_rows(tmp_path):
 
 
 def _load(results, config: EvalConfig):
-    from fagl_bench.bench.train import load_trained
+    from fagl_bench.protocol.train import load_trained
 
     return load_trained(results, config.train_config())
 
@@ -163,7 +164,7 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
     assert result.exit_code == 0, result.output
     assert "Table III" in result.output and "fagl-lite-smoke-d1" in result.output and "d2" in result.output
     assert "delta 2 - delta 1" in result.output  # and each tolerance's difference from the base C
-    from fagl_bench.bench.tables import stored_rows
+    from fagl_bench.report.tables import stored_rows
 
     rows = stored_rows(tmp_path)
     assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
@@ -177,7 +178,7 @@ def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():
     import time as clock
     from concurrent.futures import ThreadPoolExecutor
 
-    from fagl_bench.bench.workers import in_order
+    from fagl_bench.protocol.workers import in_order
 
     started = []
     with ThreadPoolExecutor(3) as pool:

@@ -11,14 +11,15 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import EPSILON_DECAY, TrainConfig
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.train import checkpoint_dir, load_trained
 from fagl_bench.cli import app
 from fagl_bench.learning.agent import AffordanceAgent
 from fagl_bench.methods import MethodSpec
+from fagl_bench.protocol.checkpoints import checkpoint_dir
+from fagl_bench.protocol.profiles import EPSILON_DECAY
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
+from fagl_bench.protocol.store import ResultStore
+from fagl_bench.protocol.train import load_trained
 from fagl_bench.registry import REGISTRY, register
 
 from .test_cli import assert_one_line_error
@@ -99,3 +100,32 @@ def test_its_entry_decides_what_training_accepts(registered, tmp_path):
     assert SPEC.training_workers(4) == 1  # it learns from its own grasps
     with pytest.raises(ValueError, match="already registered"):
         register(SPEC)
+
+
+def test_a_methods_declared_variants_are_its_configs_choices_the_published_value_first():
+    from fagl_bench.knobs import choices
+    from fagl_bench.registry import method_spec, variant_columns
+
+    fagl = method_spec("fagl")
+    assert [(v.field, v.column, v.choices) for v in fagl.variants] == [
+        ("inputs", "inputs", ("rgbd", "rgb")),
+        ("feedback", "feedback_kind", ("adg", "binary")),
+        ("angles", "angles", ("channels", "turned")),
+    ]
+    for v in fagl.variants:  # the spec's declaration cannot drift from the config it describes
+        assert choices(fagl.config_class, v.field) == v.choices
+    assert variant_columns() == ("inputs", "feedback_kind", "angles")  # every row's schema, as since 0.4
+
+
+def test_only_a_variant_value_other_than_the_published_one_leaves_a_row_out_of_tables_i_to_iii():
+    import pandas as pd
+
+    from fagl_bench.report.tables import published
+
+    rows = pd.DataFrame({
+        "method": ["fagl", "fagl", "fagl", "fagl", "vgl", "fagl"],
+        "inputs": ["rgbd", "rgb", "rgbd", "rgbd", "", None],
+        "feedback_kind": ["adg", "adg", "binary", "adg", "", None],
+        "angles": ["channels", "channels", "channels", "turned", "", None],
+    })  # fmt: skip
+    assert published(rows).tolist() == [True, False, False, False, True, True]

@@ -13,10 +13,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
-from fagl_bench.bench.run import run_benchmark
-from fagl_bench.bench.store import ResultStore
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore
 
 
 def comparable(rows) -> pd.DataFrame:

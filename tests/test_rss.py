@@ -2,13 +2,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fagl_bench.bench.evaluate import TIMING_COLUMNS, EvalConfig, evaluate
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
+from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.quality import FeedbackConfig, deg
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.antipodal import check_grasp
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor, disturbance
-from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 from fagl_bench.sim.world import World
 from fagl_bench.types import OUTCOMES, Grasp
 

@@ -81,7 +81,7 @@ def test_the_shipped_results_folder_opens_and_foreign_files_in_studies_do_not(tm
     import shutil
     from pathlib import Path
 
-    from fagl_bench.bench.store import MARKER, ResultsError, ResultStore
+    from fagl_bench.protocol.store import MARKER, ResultsError, ResultStore
 
     shipped = Path(__file__).resolve().parents[1] / "results"
     shipped_kinds = (".md", ".csv", ".json", ".parquet", ".safetensors")  # tables, rows, marker, networks

@@ -3,16 +3,16 @@ import pytest
 
 from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import ScenarioError
+from fagl_bench.names import SCENARIOS
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import observe
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.scenes import (
-    SCENARIOS,
     Scene,
     build_scene,
     eval_seeds,
     fixed_scene_path,
     generate_scene,
-    load_scenario,
     parts_apart,
     touching_pairs,
 )

@@ -1,9 +1,9 @@
-"""Stratified bootstrap intervals, differences and the probability of improvement (bench/stats.py)."""
+"""Stratified bootstrap intervals, differences and the probability of improvement (report/stats.py)."""
 
 import numpy as np
 import pytest
 
-from fagl_bench.bench.stats import Attempts, difference, interval, pooled, probability_of_improvement, seed_scores
+from fagl_bench.report.stats import Attempts, difference, interval, pooled, probability_of_improvement, seed_scores
 
 
 def seed(successes: int, n: int = 100, adg: float = 1.0) -> Attempts:
@@ -51,7 +51,7 @@ def test_probability_of_improvement():
 
 
 def test_learning_curve_bands_are_the_t_interval_of_the_seeds_mean():
-    from fagl_bench.bench.figures import curve_groups, seed_band
+    from fagl_bench.report.figures import curve_groups, seed_band
 
     mean, lo, hi = seed_band([np.zeros(6), np.full(5, 2.0)])  # cut to the shorter run
     assert len(mean) == 5 and np.allclose(mean, 1.0)

@@ -3,11 +3,14 @@
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench import outputs, study
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.run import run_benchmark
 from fagl_bench.cli import app
+from fagl_bench.protocol import execute
+from fagl_bench.protocol import jobs as jobs_mod
+from fagl_bench.protocol.run import run_benchmark
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore
 from fagl_bench.registry import resolve_methods
+from fagl_bench.report import outputs, study
 
 runner = CliRunner()
 
@@ -48,23 +51,23 @@ def stored(tmp_path_factory):
 
 def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_path):
     jobs = [j for j in study.plan("quick", attempts=3) if j.config.method in ("random", "oracle")]
-    done = [j for j in jobs if study.job_done(j, stored)]
+    done = [j for j in jobs if jobs_mod.job_done(j, stored)]
     assert len(done) == 4 and len(jobs) == 12
-    assert study.remaining_s(jobs, stored) < study.remaining_s(jobs, tmp_path)
+    assert jobs_mod.remaining_s(jobs, stored) < jobs_mod.remaining_s(jobs, tmp_path)
     executed = []
-    study.run_study(jobs, stored, evaluate=lambda config: executed.append(config.run_id))
+    execute.run_study(jobs, stored, evaluate=lambda config: executed.append(config.run_id))
     assert len(executed) == 8 and not {j.name for j in done} & set(executed)
 
 
 def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(tmp_path):
-    from fagl_bench.bench.profiles import TrainConfig
-    from fagl_bench.bench.train import has_checkpoint
+    from fagl_bench.protocol.checkpoints import has_checkpoint
+    from fagl_bench.protocol.runs import TrainConfig
 
-    trainings = [study.Job("train", TrainConfig(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")]
-    evaluation = study.Job("evaluate", EvalConfig("random", "single", attempts=1))
+    trainings = [jobs_mod.Job("train", TrainConfig(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")]
+    evaluation = jobs_mod.Job("evaluate", EvalConfig("random", "single", attempts=1))
     executed, reports = [], []
     jobs = [trainings[0], evaluation, trainings[1]]
-    study.run_study(jobs, tmp_path, lambda what, s: reports.append(what), 2, evaluate=executed.append)
+    execute.run_study(jobs, tmp_path, lambda what, s: reports.append(what), 2, evaluate=executed.append)
     assert all(has_checkpoint(tmp_path, t.config) for t in trainings)
     assert executed == [evaluation.config]  # the trainings ran in the pool, not in this process
     assert reports[0] == "training 2 runs, 2 at a time" and sum(r.startswith("trained ") for r in reports) == 2
@@ -80,7 +83,7 @@ def test_outputs_are_the_three_tables_and_the_figures(stored):
 
 
 def test_reproduce_dry_run_prints_the_plan_and_estimate(tmp_path, monkeypatch):
-    from fagl_bench.bench import networks
+    from fagl_bench.protocol import networks
 
     monkeypatch.setattr(networks, "STUDIES", tmp_path / "none")  # nothing published: every training runs
     args = ["reproduce", "--profile", "quick", "--dry-run", "--results", str(tmp_path)]
@@ -113,27 +116,26 @@ def test_without_ablations_the_study_is_the_methods_as_published():
 
 def test_outputs_of_a_study_without_successes_or_fagl(tmp_path):
     run_benchmark(EvalConfig("random", "cluttered", attempts=1, seed=5), tmp_path)  # one attempt, likely a failure
-    rows = study.ResultStore.open(tmp_path).all_rows()
+    rows = ResultStore.open(tmp_path).all_rows()
     rows.loc[:, "g"] = False  # as if nothing succeeded: no DEG validation, no FAGL to compare
-    study.ResultStore.open(tmp_path).write_rows(rows["run_id"].iloc[0], rows.to_dict("records"))
+    ResultStore.open(tmp_path).write_rows(rows["run_id"].iloc[0], rows.to_dict("records"))
     folder = outputs.write_outputs(tmp_path, "quick", "lite", seeds=6)
     assert (folder / "table_I.md").exists() and (folder / "components.md").exists()
     assert not (folder / "deg_validation.png").exists() and not (folder / "versus_fagl_seen.md").exists()
 
 
 def test_a_training_whose_evaluations_are_all_stored_is_not_run_again(tmp_path):
-    from fagl_bench.bench.store import ResultStore
     from fagl_bench.registry import method_spec
 
-    jobs = study.plan("smoke", attempts=2, methods=[method_spec("aspn")], ablations=False, results=tmp_path)
+    jobs = study.plan("smoke", attempts=2, methods=[method_spec("aspn")], ablations=False)
     training, evaluations = jobs[0], jobs[1:]
     assert training.kind == "train" and len(evaluations) == 6
     store = ResultStore.open(tmp_path)
     for job in evaluations[:5]:  # rows carried over from another machine, no checkpoint beside them
         store.write_manifest(job.name, {"run_id": job.name, "complete": True})
-    assert not study.unneeded(training, jobs, tmp_path)  # one evaluation is still to run: it needs the net
+    assert not jobs_mod.unneeded(training, jobs, tmp_path)  # one evaluation is still to run: it needs the net
     store.write_manifest(evaluations[5].name, {"run_id": evaluations[5].name, "complete": True})
-    assert study.unneeded(training, jobs, tmp_path)
+    assert jobs_mod.unneeded(training, jobs, tmp_path)
     ran = []
-    study.run_study(jobs, tmp_path, evaluate=lambda config: ran.append(config.run_id))
+    execute.run_study(jobs, tmp_path, evaluate=lambda config: ran.append(config.run_id))
     assert ran == [] and not (tmp_path / "checkpoints" / training.name).exists()

@@ -10,13 +10,13 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench import outputs
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.cli import app
+from fagl_bench.config import RssConfig
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.quality import FeedbackConfig
+from fagl_bench.report import outputs
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.rss import RestorativeExecutor, RssConfig, succeeded
+from fagl_bench.sim.rss import RestorativeExecutor, succeeded
 from fagl_bench.types import Grasp
 
 from .test_cli import assert_one_line_error

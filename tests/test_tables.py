@@ -4,10 +4,10 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fagl_bench.bench.paper import TABLE_I, TABLE_III
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.tables import outcomes, summarize
 from fagl_bench.cli import app
+from fagl_bench.protocol.store import ResultStore
+from fagl_bench.report.paper import TABLE_I, TABLE_III
+from fagl_bench.report.tables import outcomes, summarize
 
 from .test_cli import assert_one_line_error
 
@@ -86,7 +86,7 @@ def test_ablate_refuses_bad_deltas_before_anything_runs(tmp_path, value, fragmen
 
 
 def test_paper_rows_belong_to_their_table():
-    from fagl_bench.bench.tables import ablation_label, paper_label
+    from fagl_bench.report.tables import ablation_label, paper_label
 
     assert paper_label("fagl-lite-quick-d1") == "fagl" and paper_label("random") == "random"
     assert paper_label("fagl-lite-quick-d0.5") is None  # a Table III row, not Table I's FAGL
@@ -105,7 +105,7 @@ def study(successes: dict[str, list[int]], n: int = 30) -> pd.DataFrame:
 
 
 def test_versus_calls_a_finding_only_with_three_seeds_and_an_interval_clear_of_zero():
-    from fagl_bench.bench.versus import compare
+    from fagl_bench.report.versus import compare
 
     table = compare(study({"fagl": [27, 28, 26], "vgl": [10, 12, 9], "aspn": [27, 28, 26], "ain": [27, 28]}))
     by_peer = table.set_index("peer")
@@ -133,7 +133,7 @@ def test_table_versus(tmp_path):
 
 
 def test_component_rows_are_no_peer_and_other_normalizations_never_pool():
-    from fagl_bench.bench.versus import compare
+    from fagl_bench.report.versus import compare
 
     frame = study({"fagl": [27, 28, 26], "random": [10, 12, 9]})
     frame["inputs"] = ["rgbd" if m == "fagl" else "" for m in frame["method"]]
@@ -150,7 +150,7 @@ def test_component_rows_are_no_peer_and_other_normalizations_never_pool():
 
 
 def test_the_table_iii_key_of_a_label_keeps_what_follows_the_tolerance():
-    from fagl_bench.bench.tables import ablation_label
+    from fagl_bench.report.tables import ablation_label
 
     assert ablation_label("fagl-lite-quick-d0.5") == "fagl-d0.5"
     assert ablation_label("fagl-lite-quick-d2-workspace") == "fagl-d2-workspace"

@@ -1,4 +1,4 @@
-"""FAGL's angle control, --angles turned: one output channel scored on 18 turned inputs."""
+"""FAGL's angle control, --set angles=turned: one output channel scored on 18 turned inputs."""
 
 import math
 
@@ -7,10 +7,9 @@ import pytest
 import torch
 from torch.nn import functional
 
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.profiles import TrainConfig
 from fagl_bench.learning.ranet import to_tensors
 from fagl_bench.learning.turned import shifted, turned_sample, turned_values
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.types import Observation
 
 from .helpers import make_attempt

@@ -84,7 +84,7 @@ def test_a_blob_set_at_its_own_scale_is_refused_in_one_line_by_run(blobs, tmp_pa
 
 
 def test_a_study_evaluates_a_user_set_beside_seen_and_unseen(blobs, tmp_path):
-    from fagl_bench.bench import study
+    from fagl_bench.report import study
 
     jobs = study.plan("smoke", 1, 1, methods=None, objects=(str(blobs),), fit_gripper=True)
     held_out = [j.config for j in jobs if j.kind == "evaluate" and j.config.objects == str(blobs.resolve())]

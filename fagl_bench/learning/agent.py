@@ -7,7 +7,7 @@ probability epsilon = max(start * decay^t, min). With `grasp_on_parts` (`--explo
 default) every grasp, random or greedy, lands on a cell that shows a part; without it (the
 paper's `workspace`) anywhere in the workspace. Its checkpoint holds its config, its learner
 state and the position of its random stream, so a resumed run continues exactly; its `weights`
-are what acting greedily needs and nothing else (the published networks, bench/networks.py).
+are what acting greedily needs and nothing else (the published networks, protocol/networks.py).
 Subclasses provide `affordance`, `record`, `update`, `learner_state`, `restore_learner` and
 `acting_nets`.
 """

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fagl_bench.sim.gripper import GripperConfig
+from fagl_bench.config import GripperConfig
 from fagl_bench.types import Grasp
 
 PROBE_HEIGHTS_M = (0.003, 0.008, 0.014)  # above the fingertips, where the pads touch

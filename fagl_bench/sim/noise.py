@@ -32,9 +32,8 @@ import cv2
 import numpy as np
 
 from fagl_bench.config import CameraConfig
-from fagl_bench.errors import FaglError
+from fagl_bench.names import check_noise
 
-NOISE_MODELS = ("none", "norm", "trans", "dex", "kinect")
 NOISE_STREAM = 0x5E9501  # keeps the noise draws apart from every other stream seeded by a scene
 PIXEL_SD_M = 0.005  # GIGA's norm and trans
 SHIFT_SD_PX = 1.0  # GIGA's trans
@@ -44,11 +43,6 @@ AXIAL_SD = (0.0012, 0.0019, 0.4)  # Nguyen et al. 2012: a + b (z - z0)^2
 BASELINE_M = 0.075  # projector to IR camera of a Kinect-class sensor
 STEP_M, STEP_DROP = 0.010, 0.5  # a depth step the match window cannot straddle, and how often it fails
 
-
-def check_noise(model: str) -> str:
-    if model not in NOISE_MODELS:
-        raise FaglError(f"unknown --camera-noise '{model}': choose {', '.join(NOISE_MODELS)}")
-    return model
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from fagl_bench.config import GripperConfig
 from fagl_bench.errors import ObjectSetError, ObjectSetWarning
-from fagl_bench.sim.gripper import GripperConfig
+from fagl_bench.names import BUILTIN_SETS
 from fagl_bench.sim.kinds import (
     MESH_SUFFIXES,
     STEEL_DENSITY,
@@ -32,7 +33,6 @@ from fagl_bench.sim.meshes import TriMesh, hull_volume, mass_properties, write_o
 
 __all__ = ["ObjectKind", "ObjectSet", "ObjectSetWarning", "load_object_set", "block_color"]
 
-BUILTIN_SETS = ("blocks", "seen", "unseen")
 FIT_LONGEST_M = 0.08  # --fit-gripper scales a user mesh so that its longest side is 8 cm
 # Saturated, light toy-block colours: every one is brighter in grayscale than the dark tray.
 BLOCK_PALETTE = (

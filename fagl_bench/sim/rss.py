@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
+from fagl_bench.config import RssConfig
 from fagl_bench.errors import FaglError
+from fagl_bench.pixel_grasp import grasp_at_pixel
 from fagl_bench.quality import MEDIAN_PX, Jaws, deg
 from fagl_bench.sim.antipodal import mu_min
 from fagl_bench.sim.camera import Camera, Heightmaps, median_filtered, noisy_part_cells, observe, project_heightmaps
@@ -39,18 +41,6 @@ from fagl_bench.sim.gripper import Gripper, GripperConfig
 from fagl_bench.sim.noise import CameraNoise
 from fagl_bench.sim.world import World
 from fagl_bench.types import Attempt, Disturbance, Grasp, Observation
-
-
-@dataclass(frozen=True)
-class RssConfig:
-    clearance_m: float = 0.03  # free-space jumps end this far above the highest point seen
-    lift_check_m: float = 0.02  # a part counts as lifted if it rose this much
-    move_steps: int = 400  # cap per straight-line move
-    settle_steps: int = 480  # cap on letting the scene come to rest before O^+
-    success: str = "strict"  # the success rule: strict or paper (SUCCESS_RULES)
-
-
-SUCCESS_RULES = ("strict", "paper")
 
 
 def succeeded(outcome: str, holding: bool, rule: str) -> bool:
@@ -304,16 +294,3 @@ def quaternion_angle_deg(q1, q2) -> float:
     dot = abs(float(np.dot(q1, q2)))
     return float(np.degrees(2 * np.arccos(min(1.0, dot))))
 
-
-def grasp_at_pixel(depth, row, col, angle_index, n_angles, workspace, gripper: GripperConfig) -> Grasp:
-    """The grasp at a heightmap cell: fingertips `grasp_depth` below the surface seen there, but
-    never lower than `min_tip_height` above the floor, nor so low that the palm would meet the
-    highest point within the open jaws' reach (the fingers are only `finger_length` long)."""
-    x, y = workspace.position_of(row, col)
-    surface = float(depth[row, col])
-    reach = int(np.ceil((gripper.max_opening_m / 2 + gripper.finger_thickness_m) / workspace.resolution_m))
-    window = depth[max(row - reach, 0) : row + reach + 1, max(col - reach, 0) : col + reach + 1]
-    palm_floor = float(window.max()) - gripper.finger_length_m + 0.005
-    z = max(surface - gripper.grasp_depth_m, gripper.min_tip_height_m, palm_floor)
-    phi = 2 * np.pi * angle_index / n_angles
-    return Grasp(float(x), float(y), z, float(phi), gripper.max_opening_m, (int(row), int(col), int(angle_index)))

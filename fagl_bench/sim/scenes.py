@@ -10,7 +10,6 @@ faces the same scenes. Training draws fresh scenes from training seeds.
 from __future__ import annotations
 
 import json
-import tomllib
 import zlib
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -22,45 +21,13 @@ from scipy.spatial.transform import Rotation
 
 from fagl_bench.config import TEST_SEED_BASE
 from fagl_bench.errors import ScenarioError
+from fagl_bench.scenario import Scenario
 from fagl_bench.sim.camera import Camera, observe
 from fagl_bench.sim.objects import ObjectSet, block_color
 from fagl_bench.sim.world import World
 
-SCENARIOS = ("single", "scattered", "cluttered")
 SCENE_FORMAT = 1
 MAX_TRIES = 20  # redraws of a scene that does not meet its scenario's rules
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    description: str
-    count: tuple[int, int]
-    placement: str  # "drop" | "spread" | "pile"
-    eval_scenes: int
-    margin_m: float = 0.03
-    gap_m: float = 0.03
-    drop_height_m: tuple[float, float] = (0.04, 0.10)
-    region_m: float = 0.2
-    center_jitter_m: float = 0.04
-    steps_between_drops: int = 90
-
-
-def load_scenario(name: str) -> Scenario:
-    if name not in SCENARIOS:
-        raise ScenarioError(f"unknown scenario '{name}': choose one of {', '.join(SCENARIOS)}")
-    path = Path(str(files("scenarios"))) / "definitions" / f"{name}.toml"
-    try:
-        data = tomllib.loads(path.read_text())
-        data["count"] = tuple(data["count"])
-        if "drop_height_m" in data:
-            data["drop_height_m"] = tuple(data["drop_height_m"])
-        scenario = Scenario(**data)
-    except (OSError, tomllib.TOMLDecodeError, TypeError, KeyError) as exc:
-        raise ScenarioError(f"scenario file {path} is malformed: {exc}") from None
-    if scenario.placement not in ("drop", "spread", "pile"):
-        raise ScenarioError(f"scenario file {path}: unknown placement '{scenario.placement}'")
-    return scenario
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench import networks
-from fagl_bench.bench.store import DamagedFile, ResultStore
-from fagl_bench.bench.tables import stored_rows
 from fagl_bench.errors import FaglError
+from fagl_bench.protocol import networks
+from fagl_bench.protocol.store import DamagedFile, ResultStore
+from fagl_bench.report.tables import stored_rows
 
 # what two results folders must share for their rows to stand in one table
 MEASURED_BY = ("version", "protocol", "physics", "feedback")

@@ -34,7 +34,7 @@ MARKER = ".fagl-bench.json"
 STORE_FORMAT = 1
 IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
 # what `reproduce` writes under studies/, and what git ships there: tables, figures, the rows
-# (a store's runs, with its marker) and the published networks (bench/networks.py) of a study
+# (a store's runs, with its marker) and the published networks (protocol/networks.py) of a study
 STUDY_TABLES = {".md", ".csv", ".json", ".png", ".parquet", ".safetensors"}
 
 

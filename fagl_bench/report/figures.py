@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fagl_bench.bench.tables import SummaryTable
+from fagl_bench.report.tables import SummaryTable
 
 
 def _pyplot():
@@ -59,7 +59,7 @@ def deg_validation(
 ) -> Path:
     """The DEG validation of docs/design.md 7.18 on one page: Spearman rho of each normalization
     with each truth per scenario, the spread of the Eq. 9 label among successes, and AADG|g=1 per
-    scenario for the measured methods beside the paper's trend (`bench/deg_check.py` measures;
+    scenario for the measured methods beside the paper's trend (`report/deg_check.py` measures;
     `truths` names the truth columns)."""
     plt = _pyplot()
     scenarios = list(dict.fromkeys(spearman["scenario"]))
@@ -171,10 +171,14 @@ def learning_curves(logs: dict[str, pd.DataFrame], folder: Path, window: int = 5
     return written
 
 
-def training_curve(log: pd.DataFrame, path: Path, title: str, window: int = 50) -> Path | None:
-    """One training run: running GSR of all and of the greedy training grasps, mean feedback, epsilon."""
-    if log.empty:
+def training_curve(result, config, window: int = 50) -> Path | None:
+    """One finished training run (`fagl-bench train` draws it): running GSR of all and of the
+    greedy training grasps, mean feedback, epsilon; `learning_curve.png` beside its checkpoint."""
+    log = result.log
+    if log.empty or result.checkpoint.name != "final.pt":
         return None
+    path = result.checkpoint.parent / "learning_curve.png"
+    title = f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})"
     plt = _pyplot()
     w = max(1, min(window, len(log) // 5 or 1))
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)

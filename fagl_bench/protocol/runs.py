@@ -1,93 +1,34 @@
-"""Training profiles and the configuration of one training run (docs/design.md 4.3).
-
-A profile is a list of stages (object set, scenario, grasps): `paper` is 2500 grasps on blocks
-then 500 on seen workpieces; `quick` a budget that finishes in about 10 minutes on 2 cores;
-`smoke` one that finishes in under a minute (for tests). Training scenes are fresh draws from
-training seeds, below the test seeds, so training and evaluation never share a scene.
+"""What a run is: the configuration of one training (`TrainConfig`) and of one evaluation
+(`EvalConfig`), and what they share (`MethodRun`). Built at the door from the command line and
+validated once there; everything below reads them and never builds one by name again.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 from fagl_bench import knobs
-from fagl_bench.config import TEST_SEED_BASE
+from fagl_bench.config import RssConfig
 from fagl_bench.errors import FaglError
-from fagl_bench.methods import NETS, MethodSpec
+from fagl_bench.methods import MethodSpec
+from fagl_bench.names import BUILTIN_SETS, SUBJECT, check_noise
+from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
+from fagl_bench.protocol.profiles import (
+    EPSILON_DECAY,
+    PROFILES,
+    STAGES,
+    Stage,
+    check_explore,
+    check_net,
+    check_profile,
+    check_success,
+    protocol_fields,
+)
+from fagl_bench.quality import FeedbackConfig
 from fagl_bench.registry import method_spec
-from fagl_bench.sim.noise import check_noise
-from fagl_bench.sim.rss import SUCCESS_RULES, RssConfig
-from fagl_bench.sim.scenes import SCENARIOS
-
-
-@dataclass(frozen=True)
-class Stage:
-    objects: str
-    scenario: str  # a scenario name, or "mixed": single, scattered and cluttered scenes in turn
-    grasps: int
-
-    def scenario_of(self, scene_index: int) -> str:
-        """The scenario of the stage's training scene `scene_index`."""
-        return SCENARIOS[scene_index % len(SCENARIOS)] if self.scenario == "mixed" else self.scenario
-
-
-PROFILES: dict[str, tuple[Stage, ...]] = {
-    "smoke": (Stage("blocks", "mixed", 24), Stage("seen", "mixed", 16)),
-    "quick": (Stage("blocks", "mixed", 500), Stage("seen", "mixed", 400)),
-    "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
-}
-STAGES = ("blocks", "seen")
-# Where the grasps of the methods that explore land (docs/design.md 7.7, 7.20): on the cells that
-# show a part (the default: exploration uniform over them, the greedy argmax restricted to them),
-# or anywhere in the workspace (the paper's wording).
-EXPLORE = ("parts", "workspace")
-# The config fields the harness sets itself from the protocol, with the option that sets them:
-# --set refuses them (a run's label names the net, profile and grasp space). The last two only for
-# a method that explores (MethodSpec.explores): the others keep their own.
-PROTOCOL_FIELDS = {
-    "net": "--net",
-    "epsilon_decay": "--profile (its exploration schedule)",
-    "grasp_on_parts": "--explore",
-}
-# The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
-# paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
-# instead of spending half of it on random grasps (docs/design.md 7.6).
-EPSILON_DECAY = {"smoke": 0.9998, "quick": 0.997, "paper": 0.9998}
-
-
-def training_scene_seed(seed: int, index: int) -> int:
-    """The scene seed of training scene `index` of training seed `seed` (below the test seeds)."""
-    return (seed * 100_003 + index) % TEST_SEED_BASE
-
-
-def check_profile(profile: str) -> None:
-    if profile not in PROFILES:
-        raise FaglError(f"unknown --profile '{profile}': choose {', '.join(PROFILES)}")
-
-
-def check_net(net: str) -> None:
-    if net not in NETS:
-        raise FaglError(f"unknown --net '{net}': choose {' or '.join(NETS)}")
-
-
-def check_explore(explore: str, spec: MethodSpec | None = None) -> None:
-    if explore not in EXPLORE:
-        raise FaglError(f"unknown --explore '{explore}': choose {' or '.join(EXPLORE)}")
-    if spec is not None and explore != "parts" and not spec.explores:
-        raise FaglError(
-            f"'{spec.name}' samples its own training grasps (it does not explore); --explore does not apply"
-        )
-
-
-def check_success(rule: str) -> None:
-    if rule not in SUCCESS_RULES:
-        raise FaglError(f"unknown --success '{rule}': choose {' or '.join(SUCCESS_RULES)}")
-
-
-def protocol_fields(spec: MethodSpec) -> dict[str, str]:
-    """The fields of this method's config the harness sets, with the option that sets each."""
-    return {k: v for k, v in PROTOCOL_FIELDS.items() if k == "net" or spec.explores}
+from fagl_bench.scenario import load_scenario
 
 
 class MethodRun:
@@ -132,7 +73,7 @@ class MethodRun:
     def suffix(self, sep: str) -> str:
         """'' at every default; else the fields set, as run ids and labels name them."""
         overrides = tuple((p, v) for p, v in self.overrides if not (self.spec.tolerance and p == "delta"))
-        return knobs.suffix(overrides, [name for name, _column in self.spec.tags], sep)
+        return knobs.suffix(overrides, [v.field for v in self.spec.variants], sep)
 
     def rule(self, sep: str) -> str:
         """'' under the strict success rule (the default); else the rule's name after `sep`."""
@@ -188,7 +129,7 @@ class MethodRun:
 
 @dataclass(frozen=True)
 class TrainConfig(MethodRun):
-    method: str = "fagl"
+    method: str = SUBJECT
     profile: str = "quick"
     stage: str | None = None  # train only this stage of the profile
     grasps: int | None = None  # override the stage budgets (with --stage: that stage's budget)
@@ -241,3 +182,68 @@ class TrainConfig(MethodRun):
         """The method as this run trains it: its config for the net, profile and fields set; its
         networks on `device` (an execution setting, like the thread count: not part of the run)."""
         return self.spec.make(self.seed, self.method_config, world, device)
+
+
+@dataclass(frozen=True)
+class EvalConfig(MethodRun):
+    method: str
+    scenario: str
+    objects: str = "seen"
+    attempts: int = 30
+    seed: int = 0
+    deg_norm: str = DEFAULT_DEG_NORM
+    fit_gripper: bool = False
+    profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
+    net: str = "lite"
+    explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
+    overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
+    success: str = "strict"  # the success rule of the rows, and of the training they evaluate
+    camera_noise: str = "none"  # the depth noise of the camera the rows are measured through
+    train_noise: str = "none"  # learned methods: the camera noise of the training evaluated
+    spec: MethodSpec | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        user = Path(self.objects).expanduser()
+        if self.objects not in BUILTIN_SETS and user.exists():  # a user's set: rows keep its whole path
+            object.__setattr__(self, "objects", str(user.resolve()))
+
+    def check(self) -> None:
+        load_scenario(self.scenario)
+        if self.attempts <= 0:
+            raise FaglError(f"--attempts must be a positive number, got {self.attempts}")
+        if self.seed < 0:
+            raise FaglError(f"--seed must not be negative, got {self.seed}")
+        if self.deg_norm not in DEG_NORMS:
+            raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
+        check_noise(self.train_noise)
+        if self.train_noise != "none" and not self.learned:
+            raise FaglError(f"'{self.method}' does not learn: --train-noise names a learned method's training")
+        self.check_method()
+
+    @property
+    def trained_noise(self) -> str:
+        return self.train_noise
+
+    @property
+    def label(self) -> str:
+        """The method as tables name it, and `@` the camera noise of the evaluation (if any)."""
+        camera = "" if self.camera_noise == "none" else f"@{self.camera_noise}"
+        return f"{super().label}{camera}"
+
+    @property
+    def run_id(self) -> str:
+        objects = Path(self.objects).name if "/" in self.objects else self.objects  # as tables name a set
+        return f"{self.label}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
+
+    @property
+    def labels(self) -> FeedbackConfig:
+        """How the rows are labelled: the base tolerance C, whatever C a method trained under."""
+        return FeedbackConfig(deg_norm=self.deg_norm)
+
+    def train_config(self) -> TrainConfig:
+        c = self
+        return TrainConfig(
+            c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides,
+            success=c.success, camera_noise=c.train_noise, spec=c.spec,
+        )  # fmt: skip

@@ -8,14 +8,16 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from fagl_bench.bench.profiles import check_net
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
+from fagl_bench.names import SCENARIOS
+from fagl_bench.protocol.profiles import check_net
 from fagl_bench.registry import method_spec
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera, observe
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import SCENARIOS, Scene, build_scene, eval_seeds, fixed_scene_path, load_scenario
+from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 from fagl_bench.sim.world import World
 from fagl_bench.types import Observation
 

@@ -20,15 +20,17 @@ from concurrent.futures import Future
 
 import numpy as np
 
-from fagl_bench.bench.episode import Episode
-from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
-from fagl_bench.bench.workers import discard, in_order, spawn_pool
 from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.protocol.episode import Episode
+from fagl_bench.protocol.profiles import training_scene_seed
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.workers import discard, in_order, spawn_pool
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.antipodal import AnalyticLabeller
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
-from fagl_bench.sim.scenes import generate_scene, load_scenario
+from fagl_bench.sim.scenes import generate_scene
 from fagl_bench.sim.world import World
 
 

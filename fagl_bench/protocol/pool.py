@@ -13,9 +13,10 @@ import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from fagl_bench.bench.episode import PROTOCOL
-from fagl_bench.bench.evaluate import EvalConfig, SceneRunner, scene_seeds
-from fagl_bench.bench.workers import check_workers, connect_ray, discard, in_order, spawn_pool
+from fagl_bench.protocol.episode import PROTOCOL
+from fagl_bench.protocol.evaluate import SceneRunner, scene_seeds
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.workers import check_workers, connect_ray, discard, in_order, spawn_pool
 
 _RUNNER: SceneRunner | None = None
 
@@ -28,7 +29,7 @@ def _build_runner(
     torch.set_num_threads(threads)
     method = None
     if eval_config.learned:
-        from fagl_bench.bench.train import load_trained
+        from fagl_bench.protocol.train import load_trained
 
         method = load_trained(Path(results), eval_config.train_config(), device)
     return SceneRunner(eval_config, method, captures=captures)
@@ -60,7 +61,7 @@ def evaluate_parallel(
     check_workers(workers)
     rows = list(done or [])
     finished = {int(r["scene_seed"]) for r in rows}
-    from fagl_bench.sim.scenes import load_scenario
+    from fagl_bench.scenario import load_scenario
 
     seeds = (s for s in scene_seeds(load_scenario(config.scenario), config.seed) if s not in finished)
     threads = max(1, (os.cpu_count() or 1) // workers)

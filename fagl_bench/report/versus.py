@@ -1,7 +1,7 @@
 """`fagl-bench table --versus fagl`: one method against each peer, per scenario and object set.
 
 For every metric, the difference (reference minus peer) over the pooled attempts with its
-stratified interval (`bench/stats.py`), and the probability of improvement over the seeds' own
+stratified interval (`report/stats.py`), and the probability of improvement over the seeds' own
 scores. A difference is called a finding only when its interval excludes 0 and both sides stand on
 at least MIN_SEEDS seeds; otherwise the cell reads "within noise" (or names the missing seeds).
 """
@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from fagl_bench.bench.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
-from fagl_bench.bench.tables import md, method_rank, noise_of, paper_label, published, table_label, without_noise
 from fagl_bench.errors import FaglError
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.names import SCENARIOS, SUBJECT
+from fagl_bench.report.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
+from fagl_bench.report.tables import md, method_rank, noise_of, paper_label, published, table_label, without_noise
 
 MIN_SEEDS = 3
 
@@ -38,7 +38,7 @@ def reference_label(rows: pd.DataFrame, reference: str) -> str:
     return matches[0]
 
 
-def compare(rows: pd.DataFrame, reference: str = "fagl", objects: str = "seen", alpha: float = 0.5) -> pd.DataFrame:
+def compare(rows: pd.DataFrame, reference: str = SUBJECT, objects: str = "seen", alpha: float = 0.5) -> pd.DataFrame:
     """One row per (peer, scenario): seeds on each side and, per metric, the difference with its
     interval, P(reference > peer) and the verdict. Peers are the Table I/II rows under the
     reference's DEG normalization; component ablations are never peers."""

@@ -11,7 +11,7 @@ not its card's is refused in one line naming it, before it is parsed.
 
 A run evaluates a published network when its results folder has no checkpoint of its own and a
 card matches it exactly (the run id, the training configuration and the result version); with
-`--retrain` it trains its own instead (bench/run.py). `share --networks` writes them.
+`--retrain` it trains its own instead (protocol/run.py). `share --networks` writes them.
 """
 
 from __future__ import annotations

@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from fagl_bench.bench.paper import TABLE_I
 from fagl_bench.errors import FaglError
 from fagl_bench.norms import DEG_NORMS, WIDE
 from fagl_bench.quality import FeedbackConfig, adg, adg_hat, feedback
+from fagl_bench.report.paper import ADG_PER_SUCCESS, TABLE_I
 from fagl_bench.types import deg_column
 
 SCENARIOS = ("single", "scattered", "cluttered")
@@ -100,7 +100,7 @@ def aadg_given_success(rows: pd.DataFrame) -> pd.DataFrame:
                 values = group.loc[group["scenario"] == scenario, deg_column(norm)]
                 entry[scenario] = float(1 - values.mean()) if len(values) else np.nan
             out.append(entry)
-    for method in ("fagl", "vgl"):
+    for method in ADG_PER_SUCCESS:
         paper = {s: TABLE_I[(method, s)]["AADG"] / TABLE_I[(method, s)]["GSR"] for s in SCENARIOS}
         out.append({"method": f"paper-{method}", "deg_norm": "", **paper})
     return pd.DataFrame(out)
@@ -125,7 +125,7 @@ def best_normalization(spearman: pd.DataFrame, labels: pd.DataFrame) -> str:
 
 def validate(rows: pd.DataFrame, path) -> tuple[str, int]:
     """Draw the validation figure at `path`; the best normalization and the successes it rests on."""
-    from fagl_bench.bench import figures
+    from fagl_bench.report import figures
 
     spearman = spearman_table(rows)
     labels = label_distribution(rows)

@@ -1,7 +1,7 @@
 """The evaluation protocol (docs/design.md 4.2) and the one schema of its per-attempt rows.
 
 For a (method, scenario, object set, seed) the fixed evaluation scenes are cleared one after
-another through the protocol's episode loop (`bench/episode.py`: grasp until the workspace is
+another through the protocol's episode loop (`protocol/episode.py`: grasp until the workspace is
 empty or 10 grasps in a row fail), until M attempts are counted. Every grasp goes through the
 restorative manipulation, and each row is labelled with the base tolerance C
 (`EvalConfig.labels`), so it has its DEG, ADG, discrete ADG and feedback. The harness may read
@@ -14,97 +14,28 @@ import platform
 import subprocess
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
-from fagl_bench import __version__, knobs
-from fagl_bench.bench import capture_log
-from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.bench.profiles import MethodRun, TrainConfig
+from fagl_bench import __version__
 from fagl_bench.config import DEFAULT_WORLD
-from fagl_bench.errors import FaglError
-from fagl_bench.methods import Method, MethodSpec
-from fagl_bench.norms import DEFAULT_DEG_NORM
-from fagl_bench.quality import DEG_NORMS, FeedbackConfig, Label
+from fagl_bench.methods import Method
+from fagl_bench.protocol import capture_log
+from fagl_bench.protocol.episode import PROTOCOL, Episode
+from fagl_bench.protocol.runs import EvalConfig, MethodRun
+from fagl_bench.quality import Label
+from fagl_bench.registry import variant_columns
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera
-from fagl_bench.sim.noise import check_noise
-from fagl_bench.sim.objects import BUILTIN_SETS, load_object_set
+from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
-from fagl_bench.sim.scenes import eval_seeds, load_or_generate, load_scenario
+from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 from fagl_bench.sim.world import World
 from fagl_bench.types import Attempt
 
 TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")
 
 
-# The rows' columns for config fields a method tags (MethodSpec.tags: FAGL's components); ''
-# for a method without them.
-TAG_COLUMNS = ("inputs", "feedback_kind", "angles")
-
-
-@dataclass(frozen=True)
-class EvalConfig(MethodRun):
-    method: str
-    scenario: str
-    objects: str = "seen"
-    attempts: int = 30
-    seed: int = 0
-    deg_norm: str = DEFAULT_DEG_NORM
-    fit_gripper: bool = False
-    profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
-    net: str = "lite"
-    explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
-    overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
-    success: str = "strict"  # the success rule of the rows, and of the training they evaluate
-    camera_noise: str = "none"  # the depth noise of the camera the rows are measured through
-    train_noise: str = "none"  # learned methods: the camera noise of the training evaluated
-    spec: MethodSpec | None = field(default=None, compare=False, repr=False)
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        user = Path(self.objects).expanduser()
-        if self.objects not in BUILTIN_SETS and user.exists():  # a user's set: rows keep its whole path
-            object.__setattr__(self, "objects", str(user.resolve()))
-
-    def check(self) -> None:
-        load_scenario(self.scenario)
-        if self.attempts <= 0:
-            raise FaglError(f"--attempts must be a positive number, got {self.attempts}")
-        if self.seed < 0:
-            raise FaglError(f"--seed must not be negative, got {self.seed}")
-        if self.deg_norm not in DEG_NORMS:
-            raise FaglError(f"unknown --deg-norm '{self.deg_norm}': choose {', '.join(DEG_NORMS)}")
-        check_noise(self.train_noise)
-        if self.train_noise != "none" and not self.learned:
-            raise FaglError(f"'{self.method}' does not learn: --train-noise names a learned method's training")
-        self.check_method()
-
-    @property
-    def trained_noise(self) -> str:
-        return self.train_noise
-
-    @property
-    def label(self) -> str:
-        """The method as tables name it, and `@` the camera noise of the evaluation (if any)."""
-        camera = "" if self.camera_noise == "none" else f"@{self.camera_noise}"
-        return f"{super().label}{camera}"
-
-    @property
-    def run_id(self) -> str:
-        objects = Path(self.objects).name if "/" in self.objects else self.objects  # as tables name a set
-        return f"{self.label}__{self.scenario}__{objects}__seed{self.seed}__{self.deg_norm}"
-
-    @property
-    def labels(self) -> FeedbackConfig:
-        """How the rows are labelled: the base tolerance C, whatever C a method trained under."""
-        return FeedbackConfig(deg_norm=self.deg_norm)
-
-    def train_config(self) -> TrainConfig:
-        c = self
-        return TrainConfig(
-            c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides,
-            success=c.success, camera_noise=c.train_noise, spec=c.spec,
-        )  # fmt: skip
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
@@ -161,10 +92,11 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
 
 
 def tag_columns(config: MethodRun) -> dict:
-    """The rows' tag columns: the value of each field the method tags, '' for the others."""
-    columns = dict.fromkeys(TAG_COLUMNS, "")
-    for name, column in config.spec.tags:
-        columns[column] = getattr(config.method_config, name)
+    """The rows' variant columns (`registry.variant_columns`): the value of each of the method's
+    variants (MethodSpec.variants), '' for the others."""
+    columns = dict.fromkeys(variant_columns(), "")
+    for variant in config.spec.variants:
+        columns[variant.column] = getattr(config.method_config, variant.field)
     return columns
 
 
@@ -239,7 +171,7 @@ def evaluate(
 
     `done` holds the rows of scenes an interrupted run finished; those scenes are not played again.
     `on_scene(seed, rows)` is called after every finished scene with all rows so far. With
-    `captures`, each attempt's frames are written there (bench/capture_log.py).
+    `captures`, each attempt's frames are written there (protocol/capture_log.py).
     """
     runner = SceneRunner(config, method, world, captures)
     rows = list(done or [])

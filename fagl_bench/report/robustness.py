@@ -6,17 +6,17 @@ through each, and the difference (noisy minus clean) with its stratified interva
 training through the noise (`-<model>` in the label) against the clean training, both evaluated
 through the same noisy camera. Both sides are compared on the seeds both have (a seed evaluated
 on one side only is left out of both), so they play the same evaluation scenes, and a difference
-is a finding by the rule of `table --versus` (`bench/versus.verdict`).
+is a finding by the rule of `table --versus` (`report/versus.verdict`).
 """
 
 from __future__ import annotations
 
 import pandas as pd
 
-from fagl_bench.bench.stats import difference, pooled
-from fagl_bench.bench.tables import md, method_rank, noise_of, published, table_label, without_noise
-from fagl_bench.bench.versus import strata, verdict
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.names import SCENARIOS
+from fagl_bench.report.stats import difference, pooled
+from fagl_bench.report.tables import md, method_rank, noise_of, published, table_label, without_noise
+from fagl_bench.report.versus import strata, verdict
 
 METRICS = ("GSR", "AADG")
 

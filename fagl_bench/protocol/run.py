@@ -12,13 +12,14 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench import __version__
-from fagl_bench.bench import capture_log
-from fagl_bench.bench.evaluate import EvalConfig, evaluate, manifest
-from fagl_bench.bench.store import ResultStore
-from fagl_bench.bench.workers import check_workers, connect_ray
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.device import resolve_device
 from fagl_bench.metrics import aadg, gsr
+from fagl_bench.protocol import capture_log
+from fagl_bench.protocol.evaluate import evaluate, manifest
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore
+from fagl_bench.protocol.workers import check_workers, connect_ray
 from fagl_bench.sim.objects import load_object_set
 
 
@@ -70,7 +71,7 @@ def run_benchmark(
     none repeated and none lost. A stored run of the same id with other settings is refused, and
     so is a run another process is writing (unless `wait`: then this one waits for it). A learned
     method's networks run on `device` (an execution setting: it is not part of the run). With
-    `save_captures`, every attempt made writes its two frames under the run (bench/capture_log.py).
+    `save_captures`, every attempt made writes its two frames under the run (protocol/capture_log.py).
     """
     check_run(config, results, workers, ray_address)
     device = resolve_device(device)
@@ -81,7 +82,7 @@ def run_benchmark(
 
 
 def published_for(config: EvalConfig, results: Path, retrain: bool = False, force: bool = False):
-    """The published network this run will evaluate (bench/networks.py), or None: a method that
+    """The published network this run will evaluate (protocol/networks.py), or None: a method that
     does not learn, a run stored whole already (unless `force`), a results folder with its own
     checkpoint, `retrain`, or none published."""
     if not config.learned:
@@ -89,7 +90,7 @@ def published_for(config: EvalConfig, results: Path, retrain: bool = False, forc
     stored = None if force else ResultStore.open(results).manifest(config.run_id)
     if stored and stored.get("complete"):
         return None
-    from fagl_bench.bench.train import published_source
+    from fagl_bench.protocol.checkpoints import published_source
 
     return published_source(results, config.train_config(), retrain)
 
@@ -138,7 +139,8 @@ def _run_locked(
     start = time.perf_counter()
     method, network = None, None
     if config.learned:  # evaluate the matching checkpoint, training it first if there is none
-        from fagl_bench.bench.train import has_checkpoint, load_trained, train
+        from fagl_bench.protocol.checkpoints import has_checkpoint
+        from fagl_bench.protocol.train import load_trained, train
 
         train_config = config.train_config()
         network = published_for(config, results, retrain, force=True)  # a stored run returned above
@@ -176,7 +178,7 @@ def _run_locked(
     if workers == 1 and not ray_address:
         evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done, captures=captures)
     else:
-        from fagl_bench.bench.pool import evaluate_parallel
+        from fagl_bench.protocol.pool import evaluate_parallel
 
         evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device, captures)
     if captures:

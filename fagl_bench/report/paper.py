@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+# The paper's methods are named here, in its own tables: data, not dispatch.
+# The order of a table's rows: the paper's, then the references (the floor and the ceiling).
+ROW_ORDER = ("vgl", "fcgqcnn", "ain", "aspn", "fagl", "random", "oracle")
+# The methods whose ADG per success (AADG / GSR) the DEG validation sets beside the measured ones.
+ADG_PER_SUCCESS = ("fagl", "vgl")
 # (method, scenario) -> (GSR, AADG, F), as printed
 _SCENARIOS = ("single", "scattered", "cluttered")
 

@@ -10,11 +10,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.store import ResultStore, read_parquet
 from fagl_bench.errors import FaglError
-from fagl_bench.sim.noise import NOISE_MODELS
-from fagl_bench.sim.rss import SUCCESS_RULES
+from fagl_bench.names import NOISE_MODELS, SUBJECT, SUCCESS_RULES
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.protocol.store import ResultStore, read_parquet
 
 
 def study_folder(results: Path, profile: str, success: str = "strict", train_noise="none", camera_noise="none") -> Path:
@@ -35,10 +34,10 @@ def write_outputs(
     figures into the study's folder (`study_folder`), from the rows of the study's `labels`
     (default: every stored row of the profile, net and success rule); FAGL is the one trained with
     `explore`, `sets` and `success`."""
-    from fagl_bench.bench import deg_check, figures, versus
-    from fagl_bench.bench.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
-    from fagl_bench.bench.paper import paper_cells
-    from fagl_bench.bench.tables import (
+    from fagl_bench.report import deg_check, figures, versus
+    from fagl_bench.report.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
+    from fagl_bench.report.paper import paper_cells
+    from fagl_bench.report.tables import (
         ablation_label,
         object_set_name,
         outcomes,
@@ -63,11 +62,11 @@ def write_outputs(
     ]
     if labels is not None:
         rows = rows[rows["label"].isin(labels)]
-    try:  # FAGL as this study trains it (a study without FAGL may set fields FAGL lacks)
-        template = EvalConfig("fagl", "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how)
+    try:  # the subject as this study trains it (a study without it may set fields it lacks)
+        template = EvalConfig(SUBJECT, "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how)
     except FaglError:
-        template = EvalConfig("fagl", "single", profile=profile, net=net, **how)
-    components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
+        template = EvalConfig(SUBJECT, "single", profile=profile, net=net, **how)
+    components = rows[(rows["method"] == SUBJECT) & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
     held_out = [(object_set_name(o), stored_set(base, o)) for o in objects]  # user sets: table_<name>
@@ -77,12 +76,12 @@ def write_outputs(
         (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
         (folder / f"table_{number}.csv").write_text(to_csv(table))
         figures.metric_bars(table, folder / f"metrics_{name}.png")
-        if (base[base["objects"] == objects]["method"] == "fagl").any():
+        if (base[base["objects"] == objects]["method"] == SUBJECT).any():
             comparison = versus.compare(base, template.label, objects)
-            (folder / f"versus_fagl_{name}.md").write_text(versus.to_markdown(comparison) + "\n")
-            (folder / f"versus_fagl_{name}.csv").write_text(comparison.to_csv(index=False))
-    fagl = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
-    ablation, tolerances = summarize(fagl, "seen"), tolerance_effects(fagl)
+            (folder / f"versus_{SUBJECT}_{name}.md").write_text(versus.to_markdown(comparison) + "\n")
+            (folder / f"versus_{SUBJECT}_{name}.csv").write_text(comparison.to_csv(index=False))
+    subject = rows[(rows["method"] == SUBJECT) & (rows["objects"] == "seen")]
+    ablation, tolerances = summarize(subject, "seen"), tolerance_effects(subject)
     (folder / "table_III.md").write_text(
         to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
         + "\n\n"
@@ -92,7 +91,7 @@ def write_outputs(
     (folder / "table_III.csv").write_text(to_csv(ablation))
     (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
     grid = summarize(components, "seen")
-    fields = component_grid(template.spec, [name for name, _column in template.spec.tags])
+    fields = component_grid(template.spec, [v.field for v in template.spec.variants])
     effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))

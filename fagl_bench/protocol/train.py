@@ -1,7 +1,7 @@
 """The training protocol (docs/design.md 4.3): grasp, execute with RSS, record, update; checkpoint; resume.
 
-A run trains through the stages of its profile (`bench/profiles.py`). Training scenes are fresh
-draws from training seeds, played through the protocol's one episode loop (`bench/episode.py`)
+A run trains through the stages of its profile (`protocol/profiles.py`). Training scenes are fresh
+draws from training seeds, played through the protocol's one episode loop (`protocol/episode.py`)
 like evaluation scenes, with exploring grasps.
 
 Every `checkpoint_every` grasps (and at the end) the whole learner state, replay buffer
@@ -12,7 +12,6 @@ without repeating or losing samples.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,31 +20,26 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench import __version__
-from fagl_bench.bench import networks
-from fagl_bench.bench.collect import Collectors
-from fagl_bench.bench.episode import PROTOCOL, Episode
-from fagl_bench.bench.evaluate import method_record
-from fagl_bench.bench.events import EventLog
-from fagl_bench.bench.profiles import TrainConfig, training_scene_seed
-from fagl_bench.bench.store import ResultStore, folder_lock, read_parquet
-from fagl_bench.bench.workers import check_workers
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.learning.checkpoint import CheckpointError, check_whole, seal, seal_path
 from fagl_bench.learning.device import precision, resolve_device
+from fagl_bench.protocol import networks
+from fagl_bench.protocol.checkpoints import check_final, check_meta, checkpoint_dir, final_checkpoint
+from fagl_bench.protocol.collect import Collectors
+from fagl_bench.protocol.episode import PROTOCOL, Episode
+from fagl_bench.protocol.evaluate import method_record
+from fagl_bench.protocol.events import EventLog
+from fagl_bench.protocol.profiles import training_scene_seed
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.store import ResultStore, folder_lock, read_parquet
+from fagl_bench.protocol.workers import check_workers
+from fagl_bench.scenario import load_scenario
+from fagl_bench.seals import seal, seal_path
 from fagl_bench.sim.camera import Camera
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor
-from fagl_bench.sim.scenes import generate_scene, load_scenario
+from fagl_bench.sim.scenes import generate_scene
 from fagl_bench.sim.world import World
-
-
-def checkpoint_dir(results: Path, config: TrainConfig) -> Path:
-    return Path(results) / "checkpoints" / config.run_id
-
-
-def final_checkpoint(results: Path, config: TrainConfig) -> Path:
-    return checkpoint_dir(results, config) / "final.pt"
 
 
 @dataclass(frozen=True)
@@ -72,7 +66,7 @@ def train(
     `stop_after` ends early (tests).
 
     `workers` > 1 plays the training scenes in that many processes, for methods whose training
-    data does not depend on their policy (`offline_data`, see bench/collect.py); the others learn
+    data does not depend on their policy (`offline_data`, see protocol/collect.py); the others learn
     from their own grasps as they go, which no second process can play ahead of them. One process
     trains a run: a second is refused with the holder's PID, or waits for it (`wait`). The
     networks run on `device` ('cpu' or 'cuda', see learning/device.py); the checkpoint loads on either.
@@ -148,10 +142,6 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
     if done >= config.budget:
         _save(method, final, config, position, log_rows, log_path)
         seal(final)  # its size and hash, so a damaged copy is found before it is called trained
-        from fagl_bench.bench.figures import training_curve
-
-        title = f"{config.method} ({config.net}, delta {config.delta:g}, profile {config.profile})"
-        training_curve(pd.DataFrame(log_rows), folder / "learning_curve.png", title)
     return TrainResult(
         config.run_id,
         pd.DataFrame(log_rows),
@@ -203,7 +193,7 @@ def _learn_on_policy(method, config: TrainConfig, position: dict, learned, worke
 
 
 def _learn_offline(method, config: TrainConfig, position: dict, learned, workers: int) -> dict:
-    """Learn from training scenes played apart (bench/collect.py), one grasp at a time in scene
+    """Learn from training scenes played apart (protocol/collect.py), one grasp at a time in scene
     order; a resumed run plays its checkpoint's scene again and skips the grasps already learned."""
     done, index, skip = position["grasps_done"], position["scene_counter"], position["scene_offset"]
     at = dict(position)
@@ -275,24 +265,9 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
     method.save(path, meta)
 
 
-def check_meta(meta: dict, config: TrainConfig) -> None:
-    if meta.get("version") != __version__:  # the world or the learner changed: its rows would not be ours
-        raise FaglError(
-            f"the checkpoint of {config.run_id} was written by fagl-bench {meta.get('version', 'before 0.3.0')} "
-            f"(this is {__version__}); delete checkpoints/{config.run_id} in the results folder to train it again"
-        )
-    stored = json.loads(json.dumps(meta.get("train_config", {}), default=str))  # tuples as lists, like wanted
-    wanted = json.loads(json.dumps(config.identity()))
-    for key in ("method", "profile", "net", "seed", "stage", "grasps", "overrides", "camera_noise"):
-        if key in stored and stored[key] != wanted[key]:  # older checkpoints hold no overrides
-            raise FaglError(
-                f"the checkpoint in results was trained with {key}={stored[key]!r}, not {wanted[key]!r}"
-            )
-
-
 def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
     """The trained method for this configuration on `device`: from its final checkpoint in
-    `results`, or, when there is none, from the published network of this run (bench/networks.py)."""
+    `results`, or, when there is none, from the published network of this run (protocol/networks.py)."""
     method = config.build(device=device)
     final = final_checkpoint(results, config)
     network = None if final.exists() else networks.find(config)
@@ -302,31 +277,3 @@ def load_trained(results: Path, config: TrainConfig, device: str = "cpu"):
     meta = method.load(final)
     check_meta(meta, config)
     return method
-
-
-def published_source(results: Path, config: TrainConfig, retrain: bool = False) -> networks.Network | None:
-    """The published network a run of `config` evaluates: None when the results folder has a
-    checkpoint of its own, with `retrain`, or when none is published for it."""
-    if retrain or has_checkpoint(results, config) or (checkpoint_dir(results, config) / "latest.pt").exists():
-        return None  # a training of its own, finished or under way (it resumes), comes first
-    network = networks.find(config)
-    if network is not None:
-        networks.check_sealed(network)  # a damaged one is refused here, before anything is said or run
-    return network
-
-
-def has_checkpoint(results: Path, config: TrainConfig) -> bool:
-    """Whether the run is trained: its final checkpoint is there, and whole (a damaged one is
-    one error line naming the file, here where it is met, not when it is loaded)."""
-    final = final_checkpoint(results, config)
-    if not final.exists():
-        return False
-    check_final(final, f"delete {final.parent} (or train with --force) to train it again")
-    return True
-
-
-def check_final(final: Path, remedy: str) -> None:
-    try:
-        check_whole(final)
-    except CheckpointError as exc:
-        raise FaglError(f"{exc}: {remedy}") from None

@@ -19,13 +19,13 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench import knobs
-from fagl_bench.bench.evaluate import EvalConfig
-from fagl_bench.bench.stats import METRICS, difference
-from fagl_bench.bench.tables import SummaryTable, object_set_name, stored_rows, summarize
-from fagl_bench.bench.versus import format_difference, strata, verdict
 from fagl_bench.errors import FaglError
+from fagl_bench.names import SCENARIOS
 from fagl_bench.norms import DEFAULT_DEG_NORM
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.report.stats import METRICS, difference
+from fagl_bench.report.tables import SummaryTable, object_set_name, stored_rows, summarize
+from fagl_bench.report.versus import format_difference, strata, verdict
 
 
 def parse_delta(text: str) -> float:
@@ -46,7 +46,7 @@ def delta_grid(deltas: list[str]) -> dict[str, list]:
 def component_grid(spec, components: list[str]) -> dict[str, list]:
     """The grid over the named tagged fields of a method (FAGL's components), each over all its
     choices with its default first, in the order the method tags them."""
-    tagged = [name for name, _column in spec.tags]
+    tagged = [v.field for v in spec.variants]
     for name in components:
         if name not in tagged:
             raise FaglError(f"unknown --component '{name}': choose {' or '.join(tagged) or '(none: use --grid)'}")
@@ -186,7 +186,7 @@ def stored_effects(results: Path, configs: list[EvalConfig], grid: dict[str, lis
     spec = configs[0].spec
     if list(grid) == ["delta"] and spec.tolerance:
         return tolerance_effects(rows)
-    components = set(grid) <= {name for name, _column in spec.tags}
+    components = set(grid) <= {v.field for v in spec.variants}
     return field_effects(rows, configs[0], grid, "component" if components else "field")
 
 

@@ -1,5 +1,5 @@
 """Publishing a results folder's trainings as networks of a study (`share --networks`): each
-trained run's acting weights and card (bench/networks.py), written once and never replaced."""
+trained run's acting weights and card (protocol/networks.py), written once and never replaced."""
 
 from __future__ import annotations
 
@@ -7,17 +7,17 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.bench import networks
-from fagl_bench.bench.profiles import TrainConfig
-from fagl_bench.bench.store import read_parquet
-from fagl_bench.bench.train import check_final, check_meta, checkpoint_dir, has_checkpoint
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import CheckpointError, load_checkpoint
+from fagl_bench.protocol import networks
+from fagl_bench.protocol.checkpoints import check_final, check_meta, checkpoint_dir, has_checkpoint
+from fagl_bench.protocol.runs import TrainConfig
+from fagl_bench.protocol.store import read_parquet
 
 
 def publish_trained(results: Path, config: TrainConfig, into: Path) -> networks.Network:
     """Publish the final checkpoint of a trained run into the study folder `into` (its acting
-    weights, its card; bench/networks.py)."""
+    weights, its card; protocol/networks.py)."""
     if not has_checkpoint(results, config):
         raise FaglError(f"{config.run_id} is not trained in {results}; nothing to publish")
     folder = checkpoint_dir(results, config)

@@ -8,12 +8,13 @@ from pathlib import Path
 
 import cv2
 
-from fagl_bench.bench.store import writable_folder
 from fagl_bench.config import DEFAULT_WORLD
+from fagl_bench.protocol.store import writable_folder
+from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.camera import Camera, Heightmaps, depth_colormap, project_heightmaps
 from fagl_bench.sim.noise import CameraNoise
 from fagl_bench.sim.objects import load_object_set
-from fagl_bench.sim.scenes import Scene, fixed_scene_path, load_or_generate, load_scenario
+from fagl_bench.sim.scenes import Scene, fixed_scene_path, load_or_generate
 from fagl_bench.sim.world import World
 
 

@@ -3,7 +3,7 @@ true disturbance per method and scenario; or the failures broken down by outcome
 
 Rows of several seeds (training seeds and disjoint evaluation scene sets) pool into one cell:
 the value is computed over all its attempts, and the interval is the stratified bootstrap of
-`bench/stats.py` (attempts resampled within each seed, so every replicate keeps each seed's share).
+`report/stats.py` (attempts resampled within each seed, so every replicate keeps each seed's share).
 """
 
 from __future__ import annotations
@@ -14,16 +14,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fagl_bench.bench.stats import Attempts, interval
-from fagl_bench.bench.store import DamagedFile, ResultStore
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
+from fagl_bench.names import NOISE_MODELS, SCENARIOS
 from fagl_bench.norms import DEFAULT_DEG_NORM
-from fagl_bench.sim.noise import NOISE_MODELS
-from fagl_bench.sim.scenes import SCENARIOS
+from fagl_bench.protocol.store import DamagedFile, ResultStore
+from fagl_bench.registry import variant_defaults, variant_values
+from fagl_bench.report.paper import ROW_ORDER
+from fagl_bench.report.stats import Attempts, interval
 from fagl_bench.types import OUTCOMES
 
-METHOD_ORDER = ("vgl", "fcgqcnn", "ain", "aspn", "fagl", "random", "oracle")  # the paper's rows, then references
 METRICS = ("GSR", "AADG", "F", "AADG|g=1", "n")
 WITH_CI = ("GSR", "AADG", "F")
 
@@ -65,9 +65,12 @@ def success_rule(rows: pd.DataFrame) -> str:
 def published(rows: pd.DataFrame) -> pd.Series:
     """Rows of no component ablation (docs/design.md 7.19): what Tables I-III and the verdict read."""
     switched = pd.Series(False, index=rows.index)
-    for column, off in (("inputs", "rgb"), ("feedback_kind", "binary"), ("angles", "turned")):
-        if column in rows:
-            switched |= rows[column] == off
+    for method, defaults in variant_defaults().items():
+        mine = rows["method"] == method
+        for column, default in defaults.items():
+            if column in rows:  # '' or missing: rows stored before the column, of the default
+                value = rows[column]
+                switched |= mine & value.notna() & (value != "") & (value != default)
     return ~switched
 
 
@@ -119,14 +122,14 @@ def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
 def method_rank(label: str) -> int:
     """Position of a method (or a learned method's label, 'fagl-lite-quick-d1') in the paper's order."""
     name = label.split("-")[0].split("@")[0]
-    return METHOD_ORDER.index(name) if name in METHOD_ORDER else len(METHOD_ORDER)
+    return ROW_ORDER.index(name) if name in ROW_ORDER else len(ROW_ORDER)
 
 
 def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
     parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
-    if {"rgb", "binary", "turned"} & set(parts):  # a component ablation's row (docs/design.md 7.19)
+    if variant_values() & set(parts):  # a component ablation's row, or a control's (docs/design.md 7.19)
         return None
     if "set" in parts or any("=" in p for p in parts):  # config fields set with --set (docs/design.md 7.21)
         return None
@@ -244,7 +247,7 @@ def stored_table(
     rows: pd.DataFrame | None = None,
 ) -> SummaryTable:
     """The table of every readable stored run of an object set (or of `rows`, read already: a
-    folder's and a study's, bench/against.py); an error naming what the folder holds when there
+    folder's and a study's, report/against.py); an error naming what the folder holds when there
     is none. A `notes` list receives what a reader of the table should know (`mixed_precisions`)."""
     if not 0.0 <= alpha <= 1.0:
         raise FaglError(f"--alpha must lie in [0, 1], got {alpha}")

@@ -1,1 +1,0 @@
-"""Protocols over the world: scene snapshots, (later) evaluation, training, tables."""
