@@ -25,8 +25,8 @@ from fagl_bench.assess import read_jaws
 from fagl_bench.captures import Frame, read_capture
 from fagl_bench.quality import FeedbackConfig, adg, adg_hat, binarize, changed_masks, feedback, footprint
 from fagl_bench.report.deg_check import TRUTHS, label_bits
+from fagl_bench.report.labels import noise_of
 from fagl_bench.report.noise_check import CLEAN_MM
-from fagl_bench.report.tables import noise_of
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from fagl_bench.protocol.evaluate import SceneRunner
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.train import load_trained
 from fagl_bench.report import figures
-from fagl_bench.report.tables import object_set_name
+from fagl_bench.report.labels import object_set_name
 from fagl_bench.scenario import load_scenario
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 

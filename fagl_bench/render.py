@@ -36,7 +36,8 @@ def print_published(network) -> None:
 
 def summary_table(summary, which: str, reference: dict | None, key) -> None:
     """Print a Table I-III summary with intervals (and the paper's rows beside ours)."""
-    from fagl_bench.report.tables import format_cell, object_set_name
+    from fagl_bench.report.labels import object_set_name
+    from fagl_bench.report.tables import format_cell
 
     objects = object_set_name(summary.objects)
     title = (
@@ -206,7 +207,7 @@ def print_study(wall_s: float, folder) -> None:
 @contextmanager
 def run_progress(config) -> Iterator[tuple]:
     """A bar for one evaluation run: yields (on_attempt, on_train_grasp) callbacks for `run_benchmark`."""
-    from fagl_bench.report.tables import object_set_name
+    from fagl_bench.report.labels import object_set_name
 
     label = f"{config.label} / {config.scenario} / {object_set_name(config.objects)}"
     total = config.attempts

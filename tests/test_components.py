@@ -133,7 +133,7 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
 def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_channels():
     import pandas as pd
 
-    from fagl_bench.report.tables import paper_label, published
+    from fagl_bench.report.labels import paper_label, published
 
     fagl = method_spec("fagl")
     grid = component_grid(fagl, ["inputs", "feedback", "angles"])

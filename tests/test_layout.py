@@ -75,7 +75,7 @@ def test_no_module_is_over_350_lines():
 
 
 def test_the_cli_parses_and_prints_only():
-    for name in ("cli.py", "cli_inspect.py"):
+    for name in ("cli.py", "cli_inspect.py", "cli_results.py"):
         cli = ROOT / "fagl_bench" / name
         assert len(cli.read_text().splitlines()) < MAX_LINES
         tree = ast.parse(cli.read_text())
@@ -129,3 +129,9 @@ def test_importing_the_report_loads_neither_pybullet_nor_torch():
     code += "print(sorted(m for m in ('torch', 'pybullet') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_module_says_what_it_is_for():
+    """The code map lives in the modules' docstrings (docs/design.md's layout lists them)."""
+    bare = [name for name, path in modules().items() if len(ast.get_docstring(ast.parse(path.read_text())) or "") < 20]
+    assert not bare

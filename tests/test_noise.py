@@ -162,8 +162,8 @@ def test_clean_lifts_are_read_per_noise_model():
 
 
 def test_noisy_rows_are_named_apart_and_compared_only_with_rows_through_the_same_camera():
+    from fagl_bench.report.labels import noise_of, paper_label, without_noise
     from fagl_bench.report.outputs import noise_of_run, study_folder
-    from fagl_bench.report.tables import noise_of, paper_label, without_noise
     from fagl_bench.report.versus import compare
     from tests.test_tables import study
 

@@ -120,7 +120,7 @@ def test_a_methods_declared_variants_are_its_configs_choices_the_published_value
 def test_only_a_variant_value_other_than_the_published_one_leaves_a_row_out_of_tables_i_to_iii():
     import pandas as pd
 
-    from fagl_bench.report.tables import published
+    from fagl_bench.report.labels import published
 
     rows = pd.DataFrame({
         "method": ["fagl", "fagl", "fagl", "fagl", "vgl", "fagl"],

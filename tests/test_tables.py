@@ -86,7 +86,7 @@ def test_ablate_refuses_bad_deltas_before_anything_runs(tmp_path, value, fragmen
 
 
 def test_paper_rows_belong_to_their_table():
-    from fagl_bench.report.tables import ablation_label, paper_label
+    from fagl_bench.report.labels import ablation_label, paper_label
 
     assert paper_label("fagl-lite-quick-d1") == "fagl" and paper_label("random") == "random"
     assert paper_label("fagl-lite-quick-d0.5") is None  # a Table III row, not Table I's FAGL
@@ -150,7 +150,7 @@ def test_component_rows_are_no_peer_and_other_normalizations_never_pool():
 
 
 def test_the_table_iii_key_of_a_label_keeps_what_follows_the_tolerance():
-    from fagl_bench.report.tables import ablation_label
+    from fagl_bench.report.labels import ablation_label
 
     assert ablation_label("fagl-lite-quick-d0.5") == "fagl-d0.5"
     assert ablation_label("fagl-lite-quick-d2-workspace") == "fagl-d2-workspace"

@@ -23,8 +23,9 @@ from fagl_bench.errors import FaglError
 from fagl_bench.names import SCENARIOS
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.report.labels import object_set_name
 from fagl_bench.report.stats import METRICS, difference
-from fagl_bench.report.tables import SummaryTable, object_set_name, stored_rows, summarize
+from fagl_bench.report.tables import SummaryTable, stored_rows, summarize
 from fagl_bench.report.versus import format_difference, strata, verdict
 
 

@@ -17,7 +17,7 @@ from fagl_bench.errors import FaglError
 from fagl_bench.names import NOISE_MODELS
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.report.deg_check import TRUTHS, label_bits, label_distribution, norms_of, spearman_table, with_truth
-from fagl_bench.report.tables import noise_of
+from fagl_bench.report.labels import noise_of
 from fagl_bench.types import deg_column
 
 CLEAN_MM = 1.0  # a lift whose part came back within 1 mm of where it lay

@@ -1,5 +1,5 @@
-"""A study's outputs: the three tables, FAGL against each peer, FAGL's components (Markdown and
-CSV), the outcome shares, the DEG validation and the figures, written from the stored rows into
+"""A study's outputs: the three tables, the subject (FAGL) against each peer, its components
+(Markdown and CSV), the outcome shares, the DEG validation and the figures, written from the stored rows into
 `results/studies/<profile>/` (`<profile>-<rule>/` under a success rule other than strict).
 """
 
@@ -14,6 +14,11 @@ from fagl_bench.errors import FaglError
 from fagl_bench.names import NOISE_MODELS, SUBJECT, SUCCESS_RULES
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore, read_parquet
+from fagl_bench.report import deg_check, figures, versus
+from fagl_bench.report.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
+from fagl_bench.report.labels import ablation_label, object_set_name, published, row_rules
+from fagl_bench.report.paper import paper_cells
+from fagl_bench.report.tables import outcomes, stored_set, summarize, to_csv, to_markdown
 
 
 def study_folder(results: Path, profile: str, success: str = "strict", train_noise="none", camera_noise="none") -> Path:
@@ -30,38 +35,14 @@ def write_outputs(
     labels: set[str] | None = None, success: str = "strict", objects: tuple[str, ...] = (),
     train_noise: str = "none", camera_noise: str = "none",
 ) -> Path:  # fmt: skip
-    """The three tables, FAGL against each peer, FAGL's components (Markdown and CSV) and the
-    figures into the study's folder (`study_folder`), from the rows of the study's `labels`
-    (default: every stored row of the profile, net and success rule); FAGL is the one trained with
-    `explore`, `sets` and `success`."""
-    from fagl_bench.report import deg_check, figures, versus
-    from fagl_bench.report.ablation import component_grid, effects_markdown, field_effects, tolerance_effects
-    from fagl_bench.report.paper import paper_cells
-    from fagl_bench.report.tables import (
-        ablation_label,
-        object_set_name,
-        outcomes,
-        published,
-        row_rules,
-        stored_set,
-        summarize,
-        to_csv,
-        to_markdown,
-    )
-
+    """The three tables, the subject (names.SUBJECT: FAGL) against each peer, its components
+    (Markdown and CSV) and the figures into the study's folder (`study_folder`), from the rows of
+    the study's `labels` (default: every stored row of the profile, net and success rule); the
+    subject is the one trained with `explore`, `sets` and `success`."""
     folder = study_folder(results, profile, success, train_noise, camera_noise)
     folder.mkdir(parents=True, exist_ok=True)
     how = dict(success=success, camera_noise=camera_noise, train_noise=train_noise)
-    rows = ResultStore.open(results).all_rows()
-    rule = row_rules(rows)
-    rows = rows[
-        (rows["seed"] < seeds)
-        & ((rows["profile"] == profile) | (rows["profile"] == ""))
-        & (rows["net"].isin([net, ""]))
-        & (rule == success)
-    ]
-    if labels is not None:
-        rows = rows[rows["label"].isin(labels)]
+    rows = study_rows(results, profile, net, seeds, success, labels)
     try:  # the subject as this study trains it (a study without it may set fields it lacks)
         template = EvalConfig(SUBJECT, "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how)
     except FaglError:
@@ -69,32 +50,9 @@ def write_outputs(
     components = rows[(rows["method"] == SUBJECT) & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
-    held_out = [(object_set_name(o), stored_set(base, o)) for o in objects]  # user sets: table_<name>
-    for number, objects in (("I", "seen"), ("II", "unseen"), *held_out):
-        name = object_set_name(objects)
-        table = summarize(base, objects)
-        (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(objects)) + "\n")
-        (folder / f"table_{number}.csv").write_text(to_csv(table))
-        figures.metric_bars(table, folder / f"metrics_{name}.png")
-        if (base[base["objects"] == objects]["method"] == SUBJECT).any():
-            comparison = versus.compare(base, template.label, objects)
-            (folder / f"versus_{SUBJECT}_{name}.md").write_text(versus.to_markdown(comparison) + "\n")
-            (folder / f"versus_{SUBJECT}_{name}.csv").write_text(comparison.to_csv(index=False))
-    subject = rows[(rows["method"] == SUBJECT) & (rows["objects"] == "seen")]
-    ablation, tolerances = summarize(subject, "seen"), tolerance_effects(subject)
-    (folder / "table_III.md").write_text(
-        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
-        + "\n\n"
-        + effects_markdown(tolerances, "delta")
-        + "\n"
-    )
-    (folder / "table_III.csv").write_text(to_csv(ablation))
-    (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
-    grid = summarize(components, "seen")
-    fields = component_grid(template.spec, [v.field for v in template.spec.variants])
-    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
-    (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
-    (folder / "components.csv").write_text(effects.to_csv(index=False))
+    _object_set_tables(folder, base, template, objects)
+    _table_iii(folder, rows[(rows["method"] == SUBJECT) & (rows["objects"] == "seen")])
+    _components(folder, components, template)
     outcomes(base, "seen").to_csv(folder / "outcomes_seen.csv")
     try:  # a study whose rows hold no success carrying the truth has no DEG validation
         best = deg_check.validate(base, folder / "deg_validation.png")[0]
@@ -108,6 +66,57 @@ def write_outputs(
         summary["success_rule"] = success
     (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return folder
+
+
+def study_rows(results: Path, profile: str, net: str, seeds: int, success: str, labels: set[str] | None):
+    """The stored rows of a study: its seeds, profile (or none: a reference), net and rule."""
+    rows = ResultStore.open(results).all_rows()
+    rule = row_rules(rows)
+    rows = rows[
+        (rows["seed"] < seeds)
+        & ((rows["profile"] == profile) | (rows["profile"] == ""))
+        & (rows["net"].isin([net, ""]))
+        & (rule == success)
+    ]
+    return rows if labels is None else rows[rows["label"].isin(labels)]
+
+
+def _object_set_tables(folder: Path, base: pd.DataFrame, template: EvalConfig, objects: tuple[str, ...]) -> None:
+    """Table I (seen), Table II (unseen) and one per user set, with their bars and the subject
+    against each peer."""
+    held_out = [(object_set_name(o), stored_set(base, o)) for o in objects]  # user sets: table_<name>
+    for number, chosen in (("I", "seen"), ("II", "unseen"), *held_out):
+        name = object_set_name(chosen)
+        table = summarize(base, chosen)
+        (folder / f"table_{number}.md").write_text(to_markdown(table, paper_cells(chosen)) + "\n")
+        (folder / f"table_{number}.csv").write_text(to_csv(table))
+        figures.metric_bars(table, folder / f"metrics_{name}.png")
+        if (base[base["objects"] == chosen]["method"] == SUBJECT).any():
+            comparison = versus.compare(base, template.label, chosen)
+            (folder / f"versus_{SUBJECT}_{name}.md").write_text(versus.to_markdown(comparison) + "\n")
+            (folder / f"versus_{SUBJECT}_{name}.csv").write_text(comparison.to_csv(index=False))
+
+
+def _table_iii(folder: Path, subject: pd.DataFrame) -> None:
+    """Table III: the subject trained under each tolerance, and what each delta changes."""
+    ablation, tolerances = summarize(subject, "seen"), tolerance_effects(subject)
+    (folder / "table_III.md").write_text(
+        to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
+        + "\n\n"
+        + effects_markdown(tolerances, "delta")
+        + "\n"
+    )
+    (folder / "table_III.csv").write_text(to_csv(ablation))
+    (folder / "table_III_differences.csv").write_text(tolerances.to_csv(index=False))
+
+
+def _components(folder: Path, components: pd.DataFrame, template: EvalConfig) -> None:
+    """The grid of the subject's variants (MethodSpec.variants) and what each carries."""
+    grid = summarize(components, "seen")
+    fields = component_grid(template.spec, [v.field for v in template.spec.variants])
+    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
+    (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
+    (folder / "components.csv").write_text(effects.to_csv(index=False))
 
 
 def rule_of(run_id: str) -> str:

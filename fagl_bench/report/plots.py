@@ -9,8 +9,9 @@ from pathlib import Path
 from fagl_bench.errors import FaglError
 from fagl_bench.protocol.store import writable_folder
 from fagl_bench.report import figures
+from fagl_bench.report.labels import object_set_name
 from fagl_bench.report.outputs import training_logs
-from fagl_bench.report.tables import object_set_name, stored_rows, summarize
+from fagl_bench.report.tables import stored_rows, summarize
 
 KINDS = ("bars", "fig5", "deg", "curves")
 

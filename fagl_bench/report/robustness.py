@@ -14,8 +14,9 @@ from __future__ import annotations
 import pandas as pd
 
 from fagl_bench.names import SCENARIOS
+from fagl_bench.report.labels import method_rank, noise_of, published, table_label, without_noise
 from fagl_bench.report.stats import difference, pooled
-from fagl_bench.report.tables import md, method_rank, noise_of, published, table_label, without_noise
+from fagl_bench.report.tables import md
 from fagl_bench.report.versus import strata, verdict
 
 METRICS = ("GSR", "AADG")

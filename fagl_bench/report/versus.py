@@ -13,8 +13,9 @@ import pandas as pd
 
 from fagl_bench.errors import FaglError
 from fagl_bench.names import SCENARIOS, SUBJECT
+from fagl_bench.report.labels import method_rank, noise_of, paper_label, published, table_label, without_noise
 from fagl_bench.report.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
-from fagl_bench.report.tables import md, method_rank, noise_of, paper_label, published, table_label, without_noise
+from fagl_bench.report.tables import md
 
 MIN_SEEDS = 3
 
