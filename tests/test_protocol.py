@@ -73,7 +73,7 @@ def test_the_empty_scene_guard_stops_a_broken_scenario(monkeypatch):
     with pytest.raises(FaglError, match="20 scenes in a row"):
         PROTOCOL.count_empty(PROTOCOL.max_empty_scenes - 1, attempts=0, what="x")
     played = []
-    monkeypatch.setattr(SceneRunner, "play", lambda self, seed, *a, **k: played.append(seed) or [])
+    monkeypatch.setattr(SceneRunner, "attempts", lambda self, seed, *a, **k: played.append(seed) or iter([]))
     with pytest.raises(FaglError, match="scenario 'single': 20 scenes in a row had no part"):
         evaluate(EvalConfig("random", "single", attempts=5))
     assert len(played) == PROTOCOL.max_empty_scenes

@@ -13,7 +13,7 @@ from __future__ import annotations
 import platform
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -125,16 +125,15 @@ class SceneRunner:
         # loaded from weights alone holds no samples, which `or` would read as no method at all
         self.method = method if method is not None else config.spec.make(config.seed, world=self.world)
 
-    def play(
-        self, scene_seed: int, cap: int, first_index: int = 0, on_attempt: Callable[[dict], None] | None = None
-    ) -> list[dict]:
-        """Grasp until the scene is empty, N grasps in a row fail, or `cap` attempts are counted."""
+    def attempts(self, scene_seed: int, cap: int) -> Iterator[dict]:
+        """The scene's rows as its grasps are made (numbered from 0 within the scene): grasp until
+        the scene is empty, N grasps in a row fail, or `cap` attempts are counted. Each grasp is
+        made when its row is asked for, so a caller that stops asking makes no more."""
         load_or_generate(self.world, self.camera, self.scenario, self.objects, scene_seed)
         begin = getattr(self.method, "begin_scene", None)
         if begin is not None:
             begin(scene_seed)
         labels = self.config.labels
-        rows: list[dict] = []
         if self.captures:
             capture_log.begin_scene(self.captures, scene_seed)
         episode = Episode(self.executor, cap, scene_seed=scene_seed)
@@ -142,11 +141,11 @@ class SceneRunner:
             attempt = replace(step.attempt, scene_seed=scene_seed, scene_attempt=step.index)
             if self.captures:
                 self._save(step, scene_seed)
-            row = attempt_row(self.config, first_index + step.index, attempt, labels.label(attempt), step.decide_s)
-            rows.append(row)
-            if on_attempt:
-                on_attempt(row)
-        return rows
+            yield attempt_row(self.config, step.index, attempt, labels.label(attempt), step.decide_s)
+
+    def play(self, scene_seed: int, cap: int) -> list[dict]:
+        """The scene's rows, all of them (what a worker hands back)."""
+        return list(self.attempts(scene_seed, cap))
 
     def _save(self, step, scene_seed: int) -> None:
         folder = capture_log.staged(self.captures, scene_seed, step.index)
@@ -174,23 +173,48 @@ def evaluate(
     `captures`, each attempt's frames are written there (protocol/capture_log.py).
     """
     runner = SceneRunner(config, method, world, captures)
-    rows = list(done or [])
-    finished = {int(r["scene_seed"]) for r in rows}
     try:
-        empty_scenes = 0
-        for scene_seed in scene_seeds(runner.scenario, config.seed):
-            if len(rows) >= config.attempts:
-                break
-            if scene_seed in finished:
-                continue
-            scene = runner.play(scene_seed, config.attempts - len(rows), len(rows), on_attempt)
-            empty_scenes = PROTOCOL.count_empty(empty_scenes, len(scene), f"scenario '{config.scenario}'")
-            rows += scene
-            if on_scene:
-                on_scene(scene_seed, rows)
-        return rows
+        scenes = ((s, runner.attempts(s, config.attempts)) for s in scenes_left(config, done))
+        return take_scenes(config, scenes, done, on_attempt, on_scene)
     finally:
         runner.close()
+
+
+def scenes_left(config: EvalConfig, done: list[dict] | None) -> Iterator[int]:
+    """The evaluation's scene seeds in order, less those whose rows `done` holds."""
+    finished = {int(r["scene_seed"]) for r in done or []}
+    return (s for s in scene_seeds(load_scenario(config.scenario), config.seed) if s not in finished)
+
+
+def take_scenes(
+    config: EvalConfig,
+    scenes: Iterator[tuple[int, Iterable[dict]]],
+    done: list[dict] | None = None,
+    on_attempt: Callable[[dict], None] | None = None,
+    on_scene: Callable[[int, list[dict]], None] | None = None,
+) -> list[dict]:
+    """The one scene loop of an evaluation, played here or by workers: `scenes` yields (scene seed,
+    its rows) in seed order after the scenes `done` holds; rows are taken, numbered on from those,
+    until M attempts are counted (the rest of a scene is not asked for), each passed to
+    `on_attempt`, and `on_scene(seed, rows so far)` after every scene. Twenty scenes in a row
+    without an attempt stop the run (the scenario is broken)."""
+    rows = list(done or [])
+    empty_scenes = 0
+    for scene_seed, attempts in scenes:
+        if len(rows) >= config.attempts:
+            break
+        taken = 0
+        for row in attempts:
+            rows.append({**row, "attempt": len(rows)})
+            taken += 1
+            if on_attempt:
+                on_attempt(rows[-1])
+            if len(rows) >= config.attempts:
+                break
+        empty_scenes = PROTOCOL.count_empty(empty_scenes, taken, f"scenario '{config.scenario}'")
+        if on_scene:
+            on_scene(scene_seed, rows)
+    return rows
 
 
 def scene_seeds(scenario, seed_set: int):

@@ -13,8 +13,7 @@ import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from fagl_bench.protocol.episode import PROTOCOL
-from fagl_bench.protocol.evaluate import SceneRunner, scene_seeds
+from fagl_bench.protocol.evaluate import SceneRunner, scenes_left, take_scenes
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.workers import check_workers, connect_ray, discard, in_order, spawn_pool
 
@@ -59,30 +58,14 @@ def evaluate_parallel(
     writing its attempts' frames to `captures` if given."""
     config.validate()
     check_workers(workers)
-    rows = list(done or [])
-    finished = {int(r["scene_seed"]) for r in rows}
-    from fagl_bench.scenario import load_scenario
-
-    seeds = (s for s in scene_seeds(load_scenario(config.scenario), config.seed) if s not in finished)
     threads = max(1, (os.cpu_count() or 1) // workers)
     play = _ray_scenes if ray_address else _local_scenes
-    empty_scenes = 0
+    seeds = scenes_left(config, done)
     scenes = play(config, str(results), seeds, config.attempts, workers, threads, ray_address, device, captures)
     try:
-        for scene_seed, scene in scenes:
-            if len(rows) >= config.attempts:
-                break
-            empty_scenes = PROTOCOL.count_empty(empty_scenes, len(scene), f"scenario '{config.scenario}'")
-            for row in scene[: config.attempts - len(rows)]:
-                row = {**row, "attempt": len(rows)}
-                rows.append(row)
-                if on_attempt:
-                    on_attempt(row)
-            if on_scene:
-                on_scene(scene_seed, rows)
+        return take_scenes(config, scenes, done, on_attempt, on_scene)
     finally:
         scenes.close()
-    return rows
 
 
 def _local_scenes(
