@@ -121,12 +121,12 @@ def test_the_noise_studys_tables_are_what_its_committed_rows_give():
 
 
 @pytest.mark.parametrize(("kind", "column"), [("drop", "camera"), ("recovery", "trained through")])
-def test_the_readmes_robustness_tables_are_the_committed_ones(kind, column):
-    readme = (ROOT / "README.md").read_text()
+def test_the_camera_pages_robustness_tables_are_the_committed_ones(kind, column):
+    page = (ROOT / "docs" / "cameras.md").read_text()
     table = pd.read_csv(ROOT / "results" / "studies" / "noise" / "robustness.csv")
     part = table[table["table"] == kind]
     header = f"| method | {column} | single GSR | scattered GSR | cluttered GSR | seeds |"
-    rows = table_rows(readme, header)
+    rows = table_rows(page, header)
     assert len(rows) == part["label"].nunique() and rows
     for method, noise, *cells, seeds in rows:
         for scenario, cell in zip(SCENARIOS, cells):
@@ -137,3 +137,27 @@ def test_the_readmes_robustness_tables_are_the_committed_ones(kind, column):
             change = f"{r['GSR change']:+.2f} [{r['GSR_lo']:+.2f}, {r['GSR_hi']:+.2f}]"
             assert cell == f"{r['GSR against']:.2f} → {r['GSR']:.2f}: {change}", (method, noise, scenario)
             assert seeds == r["seeds"].split("/")[0]
+
+
+def test_the_readme_is_a_front_page():
+    # what, the quick start, the verdict, the commands, your method, images and objects; the rest linked
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 300, len(lines)
+
+
+def test_every_relative_link_of_the_docs_reaches_a_file_and_its_heading():
+    def anchors(path: Path) -> set[str]:
+        heads = [line.lstrip("#").strip() for line in path.read_text().splitlines() if line.startswith("#")]
+        return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in heads}
+
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "results" / "README.md"]
+    broken = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if target.startswith(("http://", "https://", "mailto:")):
+                continue
+            file, _, anchor = target.partition("#")
+            path = (page.parent / file).resolve() if file else page
+            if not path.exists() or (anchor and path.suffix == ".md" and anchor not in anchors(path)):
+                broken.append(f"{page.relative_to(ROOT)}: {target}")
+    assert not broken
