@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from fagl_bench.names import NOISE_MODELS, SCENARIOS
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore
@@ -37,7 +38,8 @@ def main() -> None:
                 for scenario in SCENARIOS:
                     config = EvalConfig(method, scenario, attempts=args.attempts, seed=seed, camera_noise=model)
                     start = time.perf_counter()
-                    result = run_benchmark(config, args.results, workers=args.workers, save_captures=args.save_captures)
+                    how = Execution(workers=args.workers, captures=args.save_captures)
+                    result = run_benchmark(config, args.results, how)
                     state = "stored" if result.skipped else f"{time.perf_counter() - start:.0f} s"
                     print(f"{config.run_id}: GSR {result.gsr:.2f} ({state})", flush=True)
     rows = ResultStore.open(args.results).all_rows()

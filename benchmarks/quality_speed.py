@@ -18,6 +18,7 @@ from pathlib import Path
 
 from fagl_bench.assess import assess, read_jaws
 from fagl_bench.captures import read_capture
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.quality import MEDIAN_PX, measure
@@ -29,7 +30,8 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_benchmark(EvalConfig("oracle", "cluttered", attempts=args.attempts), Path(tmp), save_captures=True)
+        config = EvalConfig("oracle", "cluttered", attempts=args.attempts)
+        run = run_benchmark(config, Path(tmp), Execution(captures=True))
         folders = sorted((run.folder / "captures").iterdir())
         parts = {"read": [], "project": [], "median": [], "measure": [], "assess (all)": []}
         for _ in range(args.repeat):

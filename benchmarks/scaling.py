@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 
@@ -24,7 +25,7 @@ from fagl_bench.protocol.runs import EvalConfig
 def timed(config: EvalConfig, workers: int, ray: str | None = None) -> tuple[float, pd.DataFrame]:
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        rows = run_benchmark(config, Path(folder), workers=workers, ray_address=ray).rows
+        rows = run_benchmark(config, Path(folder), Execution(workers=workers, ray_address=ray)).rows
         return time.perf_counter() - start, rows.drop(columns=list(TIMING_COLUMNS))
 
 

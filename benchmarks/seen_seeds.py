@@ -13,6 +13,7 @@ from pathlib import Path
 
 from fagl_bench.metrics import aadg, aadg_success, gsr
 from fagl_bench.protocol.execute import run_study
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.store import ResultStore
 from fagl_bench.registry import resolve_methods
 from fagl_bench.report.study import plan
@@ -37,8 +38,8 @@ def main() -> None:
     run_study(
         jobs,
         args.results,
+        Execution(workers=args.workers),
         report=lambda what, left: print(f"{what} (about {left / 60:.0f} min left)", flush=True),
-        workers=args.workers,
     )
     print(f"{len(jobs)} jobs in {(time.perf_counter() - start) / 60:.1f} min")
     rows = ResultStore.open(args.results).all_rows()

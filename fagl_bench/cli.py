@@ -15,6 +15,7 @@ from fagl_bench import options as opt
 from fagl_bench.messages import one_line_errors
 from fagl_bench.names import SUBJECT
 from fagl_bench.norms import DEFAULT_DEG_NORM
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.render import err_console
 
 app = typer.Typer(
@@ -75,7 +76,7 @@ def run(
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
     options.update(success=success, camera_noise=camera_noise, train_noise=train_noise)
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
-        _run(config, results, force, workers, ray, wait, device, save_captures, retrain)
+        _run(config, results, Execution(workers, ray, device, wait, force, save_captures, retrain))
 
 
 @command
@@ -89,22 +90,20 @@ def demo(
 
     for method in ("random", "oracle"):
         for scenario in SCENARIOS:
-            _run(EvalConfig(method, scenario, "seen", attempts), results)
+            _run(EvalConfig(method, scenario, "seen", attempts), results, Execution(device="auto"))
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 
-def _run(
-    config, results: Path, force=False, workers=1, ray=None, wait=False, device="auto", captures=False, retrain=False
-) -> None:
+def _run(config, results: Path, how) -> None:
     """One evaluation run with a progress bar, then its one-line summary."""
     from fagl_bench.protocol.run import check_run, published_for, run_benchmark
     from fagl_bench.render import print_published, print_run, run_progress
 
-    check_run(config, results, workers, ray)  # bad input is refused before the bar is drawn
-    print_published(published_for(config, results, retrain, force))
+    check_run(config, results, how)  # bad input is refused before the bar is drawn
+    print_published(published_for(config, results, how.retrain, how.force))
     with run_progress(config) as (advance, trained):
-        result = run_benchmark(config, results, force, advance, trained, workers, ray, wait, device, captures, retrain)
-    print_run(result, config, captures)
+        result = run_benchmark(config, results, how, advance, trained, checked=True)
+    print_run(result, config, how.captures)
 
 
 @command
@@ -189,7 +188,7 @@ def ablate(
     options = dict(profile=profile, net=net, success=success, camera_noise=camera_noise, train_noise=train_noise)
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
-    summary = ablation.run(configs, results, partial(_run, results=results, workers=workers))
+    summary = ablation.run(configs, results, partial(_run, results=results, how=Execution(workers, device="auto")))
     tolerance = list(fields) == ["delta"] and template.spec.tolerance
     reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == SUBJECT else None
     title = "Table III" if tolerance else f"{template.method}: " + ", ".join(fields)
@@ -234,13 +233,13 @@ def reproduce(
         profile, seeds, attempts, net, specs, explore, ablations, fields, success, tuple(objects), fit_gripper,
         camera_noise, train_noise,
     )  # fmt: skip
-    execute.check_execution(results, workers, device, ray, tuple(objects), fit_gripper)
+    execute.check_execution(results, Execution(workers, ray, device), tuple(objects), fit_gripper)
     print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
 
-    evaluate = partial(_run, results=results, workers=workers, ray=ray, device=device)
-    wall = execute.run_study(jobs, results, report, workers, evaluate, device, ray)
+    how = Execution(workers, ray, device)
+    wall = execute.run_study(jobs, results, how, report, partial(_run, results=results, how=how))
     labels = {job.config.label for job in jobs}
     noise = dict(train_noise=train_noise, camera_noise=camera_noise)
     held_out = tuple(objects)

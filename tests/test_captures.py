@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 from fagl_bench.assess import assess
 from fagl_bench.cli import app
 from fagl_bench.norms import DEG_NORMS
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from tests.test_cli import assert_one_line_error
@@ -34,7 +35,7 @@ def saved(tmp_path_factory) -> dict[str, tuple[Path, pd.DataFrame]]:
     root = tmp_path_factory.mktemp("captures")
     out = {}
     for scenario in ("scattered", "cluttered"):
-        result = run_benchmark(EvalConfig("oracle", scenario, attempts=2), root, save_captures=True)
+        result = run_benchmark(EvalConfig("oracle", scenario, attempts=2), root, Execution(captures=True))
         out[scenario] = (result.folder / "captures", result.rows)
     return out
 

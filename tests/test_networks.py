@@ -17,6 +17,7 @@ from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.protocol import networks
 from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.publish import publish_new
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
@@ -231,7 +232,7 @@ def test_run_says_which_network_it_evaluates(studies, tmp_path):
 def test_retrain_trains_its_own_where_a_network_is_published(studies, tmp_path):
     train_config = TRAININGS["fagl"]
     config = _with_grasps(EvalConfig("fagl", "single", attempts=1, profile="smoke"), train_config)
-    result = run_benchmark(config, tmp_path, retrain=True)
+    result = run_benchmark(config, tmp_path, Execution(retrain=True))
     assert (tmp_path / "checkpoints" / train_config.run_id / "final.pt").exists()
     assert json.loads((result.folder / "manifest.json").read_text())["network"] == {"source": "checkpoint"}
 

@@ -18,6 +18,7 @@ from fagl_bench.methods import MethodContext, RetryMemory
 from fagl_bench.protocol.checkpoints import final_checkpoint
 from fagl_bench.protocol.episode import PROTOCOL, Episode, Protocol
 from fagl_bench.protocol.evaluate import SceneRunner, evaluate
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.profiles import training_scene_seed
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
@@ -144,7 +145,7 @@ def test_a_learned_method_on_two_workers_gives_the_serial_rows(tmp_path):
     _stored_untrained_fagl(tmp_path)
     config = EvalConfig("fagl", "scattered", attempts=6, profile="smoke")
     serial = evaluate(config, method=_load(tmp_path, config))
-    parallel = run_benchmark(config, tmp_path, workers=2).rows
+    parallel = run_benchmark(config, tmp_path, Execution(workers=2)).rows
     assert len(parallel) == 6
     assert comparable(parallel.to_dict("records")).equals(comparable(serial))
     assert not multiprocessing.active_children()

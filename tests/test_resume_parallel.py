@@ -15,6 +15,7 @@ import pytest
 
 from fagl_bench.errors import FaglError
 from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore
@@ -45,7 +46,7 @@ def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_pat
     store = ResultStore.open(results)
     before = len(store.read_rows(config.run_id))
     assert 0 < before < planned and not store.manifest(config.run_id)["complete"], before
-    resumed = run_benchmark(config, results, save_captures=True)
+    resumed = run_benchmark(config, results, Execution(captures=True))
     rows = store.read_rows(config.run_id)
     assert len(rows) == planned and list(rows["attempt"]) == list(range(planned))  # none lost, none repeated
     assert not resumed.skipped and store.manifest(config.run_id)["complete"]
@@ -67,8 +68,8 @@ def test_a_stored_run_with_other_settings_is_refused_not_mixed(tmp_path):
 
 def test_two_workers_give_the_serial_rows_and_frames(tmp_path):
     config = EvalConfig("random", "scattered", attempts=14)
-    serial = run_benchmark(config, tmp_path / "serial", save_captures=True)
-    parallel = run_benchmark(config, tmp_path / "parallel", workers=2, save_captures=True)
+    serial = run_benchmark(config, tmp_path / "serial", Execution(captures=True))
+    parallel = run_benchmark(config, tmp_path / "parallel", Execution(workers=2, captures=True))
     assert len(parallel.rows) == 14
     assert comparable(parallel.rows.to_dict("records")).equals(comparable(serial.rows.to_dict("records")))
     assert not multiprocessing.active_children()  # the scenes left in flight were not played out
@@ -85,7 +86,7 @@ def test_ray_tasks_give_the_serial_rows(tmp_path):
     config = EvalConfig("oracle", "single", attempts=6)
     serial = evaluate(config)
     try:
-        rows = run_benchmark(config, tmp_path, workers=2, ray_address="local").rows
+        rows = run_benchmark(config, tmp_path, Execution(workers=2, ray_address="local")).rows
     finally:
         ray.shutdown()
     assert comparable(rows.to_dict("records")).equals(comparable(serial))
@@ -113,4 +114,4 @@ def test_a_run_stored_by_another_version_is_refused(tmp_path):
     path.write_text(json.dumps({**manifest, "version": "0.0.1"}))
     with pytest.raises(FaglError, match="stored by fagl-bench 0.0.1"):
         run_benchmark(config, tmp_path)
-    assert run_benchmark(config, tmp_path, force=True).rows.shape[0] == 2
+    assert run_benchmark(config, tmp_path, Execution(force=True)).rows.shape[0] == 2

@@ -6,6 +6,7 @@ from typer.testing import CliRunner
 from fagl_bench.cli import app
 from fagl_bench.protocol import execute
 from fagl_bench.protocol import jobs as jobs_mod
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore
@@ -67,7 +68,7 @@ def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(
     evaluation = jobs_mod.Job("evaluate", EvalConfig("random", "single", attempts=1))
     executed, reports = [], []
     jobs = [trainings[0], evaluation, trainings[1]]
-    execute.run_study(jobs, tmp_path, lambda what, s: reports.append(what), 2, evaluate=executed.append)
+    execute.run_study(jobs, tmp_path, Execution(workers=2), lambda what, s: reports.append(what), executed.append)
     assert all(has_checkpoint(tmp_path, t.config) for t in trainings)
     assert executed == [evaluation.config]  # the trainings ran in the pool, not in this process
     assert reports[0] == "training 2 runs, 2 at a time" and sum(r.startswith("trained ") for r in reports) == 2

@@ -13,27 +13,25 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from fagl_bench.learning.device import resolve_device
+from fagl_bench.protocol.execution import SERIAL, Execution
 from fagl_bench.protocol.jobs import Job, job_done, job_progress, remaining_s, unneeded
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.protocol.store import ResultStore
 from fagl_bench.protocol.train import train
-from fagl_bench.protocol.workers import check_workers, connect_ray
 from fagl_bench.sim.objects import load_object_set
 
 
 def check_execution(
-    results: Path | None, workers: int = 1, device: str = "cpu", ray_address: str | None = None,
-    objects: tuple[str, ...] = (), fit_gripper: bool = False,
+    results: Path | None, how: Execution = SERIAL, objects: tuple[str, ...] = (), fit_gripper: bool = False
 ) -> None:
     """Refuse what a study cannot run with, before anything runs: the workers, the device, the
     Ray cluster, a results folder that is not ours, a user's object set that does not load."""
-    check_workers(workers)
-    resolve_device(device)
-    if ray_address:
-        connect_ray(ray_address)
+    how.check()
+    resolve_device(how.device)
     if results is not None:
         ResultStore.open(results)
     for folder in objects:
@@ -43,21 +41,20 @@ def check_execution(
 def run_study(
     jobs: list[Job],
     results: Path,
+    how: Execution = SERIAL,
     report: Callable[[str, float], None] | None = None,
-    workers: int = 1,
     evaluate: Callable[[EvalConfig], None] | None = None,
-    device: str = "cpu",
-    ray_address: str | None = None,
 ) -> float:
     """Run the jobs not yet stored, in order; `report(what, seconds_left)` before each job (and
     as each training run side by side finishes). `evaluate(config)` runs an evaluation job (by
-    default `run_benchmark` with `workers`, `device` and `ray_address`; the CLI passes one that
-    draws a progress bar). With `ray_address` the trainings left run as Ray tasks (one CPU each,
-    or one GPU with `device` 'cuda') and the evaluations as Ray actors; checkpoints and rows land
-    in `results`, which on a cluster must be a folder every node mounts."""
-    check_workers(workers)
+    default `run_benchmark` with `how`; the CLI passes one that draws a progress bar). With
+    `how.ray_address` the trainings left run as Ray tasks (one CPU each, or one GPU with device
+    'cuda') and the evaluations as Ray actors; checkpoints and rows land in `results`, which on a
+    cluster must be a folder every node mounts."""
+    how.check()
     ResultStore.open(results)
-    device = resolve_device(device)
+    how = replace(how, device=resolve_device(how.device))
+    workers, device, ray_address = how.workers, how.device, how.ray_address
 
     def execute(job: Job) -> None:
         if job.kind == "train":
@@ -67,7 +64,7 @@ def run_study(
         else:
             from fagl_bench.protocol.run import run_benchmark
 
-            run_benchmark(job.config, results, workers=workers, ray_address=ray_address, device=device)
+            run_benchmark(job.config, results, how)
 
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()

@@ -14,8 +14,9 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from fagl_bench.protocol.evaluate import SceneRunner, scenes_left, take_scenes
+from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.runs import EvalConfig
-from fagl_bench.protocol.workers import check_workers, connect_ray, discard, in_order, spawn_pool
+from fagl_bench.protocol.workers import connect_ray, discard, in_order, spawn_pool
 
 _RUNNER: SceneRunner | None = None
 
@@ -46,22 +47,22 @@ def _play(scene_seed: int, cap: int) -> tuple[int, list[dict]]:
 def evaluate_parallel(
     config: EvalConfig,
     results: Path,
-    workers: int = 2,
-    ray_address: str | None = None,
+    how: Execution,
     on_attempt: Callable[[dict], None] | None = None,
     on_scene: Callable[[int, list[dict]], None] | None = None,
     done: list[dict] | None = None,
-    device: str = "cpu",
     captures: Path | None = None,
 ) -> list[dict]:
-    """The protocol's rows, with scenes played by `workers` processes (or Ray actors), each
-    writing its attempts' frames to `captures` if given."""
+    """The protocol's rows, with scenes played by `how.workers` processes (or Ray actors at
+    `how.ray_address`), each writing its attempts' frames to `captures` if given."""
     config.validate()
-    check_workers(workers)
-    threads = max(1, (os.cpu_count() or 1) // workers)
-    play = _ray_scenes if ray_address else _local_scenes
+    how.check()
+    threads = max(1, (os.cpu_count() or 1) // how.workers)
     seeds = scenes_left(config, done)
-    scenes = play(config, str(results), seeds, config.attempts, workers, threads, ray_address, device, captures)
+    if how.ray_address:
+        scenes = _ray_scenes(config, str(results), seeds, how, threads, captures)
+    else:
+        scenes = _local_scenes(config, str(results), seeds, how, threads, captures)
     try:
         return take_scenes(config, scenes, done, on_attempt, on_scene)
     finally:
@@ -69,17 +70,10 @@ def evaluate_parallel(
 
 
 def _local_scenes(
-    config: EvalConfig,
-    results: str,
-    seeds: Iterator[int],
-    cap: int,
-    workers: int,
-    threads: int,
-    _address,
-    device: str,
-    captures: Path | None,
+    config: EvalConfig, results: str, seeds: Iterator[int], how: Execution, threads: int, captures: Path | None
 ) -> Iterator[tuple[int, list[dict]]]:
-    pool = spawn_pool(workers, _init_worker, (config, results, threads, device, captures))
+    workers, cap = how.workers, config.attempts
+    pool = spawn_pool(workers, _init_worker, (config, results, threads, how.device, captures))
     # two scenes per worker in flight, so no worker idles while the oldest scene finishes
     scenes = in_order(lambda _i: pool.submit(_play, next(seeds), cap), 2 * workers, 2 * workers)
     try:
@@ -90,17 +84,10 @@ def _local_scenes(
 
 
 def _ray_scenes(
-    config: EvalConfig,
-    results: str,
-    seeds: Iterator[int],
-    cap: int,
-    workers: int,
-    threads: int,
-    address: str,
-    device: str,
-    captures: Path | None,
+    config: EvalConfig, results: str, seeds: Iterator[int], how: Execution, threads: int, captures: Path | None
 ) -> Iterator[tuple[int, list[dict]]]:
-    ray = connect_ray(address)
+    workers, cap, device = how.workers, config.attempts, how.device
+    ray = connect_ray(how.ray_address)
 
     @ray.remote(num_cpus=1, num_gpus=1 / workers if device == "cuda" else 0)  # the actors share a GPU
     class SceneWorker:

@@ -6,7 +6,7 @@ import json
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -17,9 +17,9 @@ from fagl_bench.learning.device import resolve_device
 from fagl_bench.metrics import aadg, gsr
 from fagl_bench.protocol import capture_log
 from fagl_bench.protocol.evaluate import evaluate, manifest
+from fagl_bench.protocol.execution import SERIAL, Execution
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore
-from fagl_bench.protocol.workers import check_workers, connect_ray
 from fagl_bench.sim.objects import load_object_set
 
 
@@ -40,45 +40,39 @@ class RunResult:
         return aadg(self.rows["g"], self.rows["adg"])
 
 
-def check_run(config: EvalConfig, results: Path, workers: int = 1, ray_address: str | None = None) -> None:
+def check_run(config: EvalConfig, results: Path, how: Execution = SERIAL) -> None:
     """Refuse bad input (and an unreachable Ray cluster) before anything is trained, drawn or written."""
     config.validate()
     load_object_set(config.objects, fit_gripper=config.fit_gripper)
-    check_workers(workers)
+    how.check()
     ResultStore.open(results)
-    if ray_address:
-        connect_ray(ray_address)
 
 
 def run_benchmark(
     config: EvalConfig,
     results: Path,
-    force: bool = False,
+    how: Execution = SERIAL,
     on_attempt: Callable[[dict], None] | None = None,
     on_train_grasp: Callable[[dict], None] | None = None,
-    workers: int = 1,
-    ray_address: str | None = None,
-    wait: bool = False,
-    device: str = "cpu",
-    save_captures: bool = False,
-    retrain: bool = False,
+    checked: bool = False,
 ) -> RunResult:
     """Evaluate (training a learned method first if it has no checkpoint and no published
-    network matches it, or with `retrain`) and store the rows.
+    network matches it, or with `how.retrain`) and store the rows; `checked`: `check_run` has
+    refused what it refuses already (the CLI checks before it draws a bar).
 
-    A complete run with the same configuration is not run again (unless `force`); an interrupted
-    one resumes after the last scene it finished, so it ends with exactly the planned attempts,
-    none repeated and none lost. A stored run of the same id with other settings is refused, and
-    so is a run another process is writing (unless `wait`: then this one waits for it). A learned
-    method's networks run on `device` (an execution setting: it is not part of the run). With
-    `save_captures`, every attempt made writes its two frames under the run (protocol/capture_log.py).
+    A complete run with the same configuration is not run again (unless `how.force`); an
+    interrupted one resumes after the last scene it finished, so it ends with exactly the planned
+    attempts, none repeated and none lost. A stored run of the same id with other settings is
+    refused, and so is a run another process is writing (unless `how.wait`: then this one waits
+    for it). With `how.captures`, every attempt made writes its two frames under the run
+    (protocol/capture_log.py).
     """
-    check_run(config, results, workers, ray_address)
-    device = resolve_device(device)
+    if not checked:
+        check_run(config, results, how)
+    how = replace(how, device=resolve_device(how.device))
     store = ResultStore.open(results)
-    with store.lock(config.run_id, wait):
-        options = (on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures, retrain)
-        return _run_locked(config, store, force, *options)
+    with store.lock(config.run_id, how.wait):
+        return _run_locked(config, store, how, on_attempt, on_train_grasp)
 
 
 def published_for(config: EvalConfig, results: Path, retrain: bool = False, force: bool = False):
@@ -114,11 +108,9 @@ def trained_by(config: EvalConfig, network) -> dict:
     return {"network": record | ({"conditions_differ": differ} if differ else {})}
 
 
-def _run_locked(
-    config, store, force, on_attempt, on_train_grasp, workers, ray_address, device, wait, save_captures, retrain
-):
+def _run_locked(config: EvalConfig, store: ResultStore, how: Execution, on_attempt, on_train_grasp) -> RunResult:
     results, run_id = store.root, config.run_id
-    previous = None if force else store.manifest(run_id)  # --force replaces even a damaged run
+    previous = None if how.force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
     if previous:
         if previous.get("version") != __version__:
@@ -143,12 +135,12 @@ def _run_locked(
         from fagl_bench.protocol.train import load_trained, train
 
         train_config = config.train_config()
-        network = published_for(config, results, retrain, force=True)  # a stored run returned above
+        network = published_for(config, results, how.retrain, force=True)  # a stored run returned above
         if network is None and not has_checkpoint(results, train_config):
-            collectors = 1 if ray_address else config.spec.training_workers(workers)
-            train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=wait, device=device)
-        if workers == 1 and not ray_address:
-            method = load_trained(results, train_config, device)
+            collectors = 1 if how.ray_address else config.spec.training_workers(how.workers)
+            train(train_config, results, on_grasp=on_train_grasp, workers=collectors, wait=how.wait, device=how.device)
+        if how.serial:
+            method = load_trained(results, train_config, how.device)
     source = trained_by(config, network)
     began = (previous or {}).get("network")
     if done and began is not None and began != source.get("network"):  # half the rows from other weights
@@ -156,9 +148,9 @@ def _run_locked(
         raise FaglError(f"run {run_id} was begun with other networks ({began}); use --force to replace it")
     scenes_done = sorted({int(r["scene_seed"]) for r in done})
     store.write_rows(run_id, done)
-    store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, device) | source)
+    store.write_manifest(run_id, manifest(config, 0.0, len(done), False, scenes_done, how.device) | source)
     rows: list[dict] = list(done)
-    captures = store.run_dir(run_id) / capture_log.FOLDER if save_captures else None
+    captures = store.run_dir(run_id) / capture_log.FOLDER if how.captures else None
     if captures and not done:  # a run played from its first scene: no frame of an earlier one is kept
         shutil.rmtree(captures, ignore_errors=True)
 
@@ -173,18 +165,18 @@ def _run_locked(
     def scene_finished(scene_seed: int, _rows: list[dict]) -> None:
         scenes_done.append(scene_seed)
         wall = time.perf_counter() - start
-        store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, device) | source)
+        store.write_manifest(run_id, manifest(config, wall, len(rows), False, scenes_done, how.device) | source)
 
-    if workers == 1 and not ray_address:
+    if how.serial:
         evaluate(config, method=method, on_attempt=keep, on_scene=scene_finished, done=done, captures=captures)
     else:
         from fagl_bench.protocol.pool import evaluate_parallel
 
-        evaluate_parallel(config, results, workers, ray_address, keep, scene_finished, done, device, captures)
+        evaluate_parallel(config, results, how, keep, scene_finished, done, captures)
     if captures:
         capture_log.finish(captures)
     wall = time.perf_counter() - start
-    store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, device) | source)
+    store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, how.device) | source)
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
 
 
