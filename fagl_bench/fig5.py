@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fagl_bench.errors import FaglError
-from fagl_bench.protocol.checkpoints import has_checkpoint
+from fagl_bench.protocol.checkpoints import has_checkpoint, published_source
 from fagl_bench.protocol.episode import Episode
 from fagl_bench.protocol.evaluate import SceneRunner
 from fagl_bench.protocol.runs import EvalConfig
@@ -21,16 +21,19 @@ from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 
 def grasp_figure(config: EvalConfig, scene: int, results: Path, out: Path) -> Path:
     """The paper's Fig. 5 for any method: its first grasp on a fixed evaluation scene, as the
-    evaluation would make it (the method is told the scene began), executed in a fresh world."""
+    evaluation would make it (the method is told the scene began), executed in a fresh world; a
+    learned one from its checkpoint in `results`, else from the published network of the run."""
     config.validate()
     seeds = eval_seeds(load_scenario(config.scenario))
     if not 0 <= scene < len(seeds):
         raise FaglError(f"--scene must lie in 0..{len(seeds) - 1} for '{config.scenario}', got {scene}")
     trained = None
     if config.learned:
-        if not has_checkpoint(results, config.train_config()):
+        trained_here = has_checkpoint(results, config.train_config())
+        if not trained_here and published_source(results, config.train_config()) is None:
             raise FaglError(
-                f"no trained {config.label} in {results}: run `fagl-bench train --method {config.method}` first"
+                f"no trained {config.label} in {results} and none published: "
+                f"run `fagl-bench train --method {config.method}` first"
             )
         trained = load_trained(results, config.train_config())
     runner = SceneRunner(config, trained)

@@ -361,3 +361,16 @@ def test_a_run_begun_from_other_weights_is_not_resumed_from_these(trained, studi
     shutil.copytree(own / "checkpoints", tmp_path / "checkpoints")
     with pytest.raises(FaglError, match="was begun with other networks"):
         run_benchmark(config, tmp_path)
+
+
+def test_fig5_draws_the_published_network_where_the_folder_has_none(tmp_path):
+    # the quick study's FAGL (committed): `plot --kind fig5` trains nothing and needs no checkpoint
+    out = tmp_path / "figures"
+    result = invoke("plot", "--kind", "fig5", "--method", "fagl", "--scenario", "single", "--results", tmp_path / "r",
+                    "--out", out)  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert [p.name for p in out.glob("*.png")] == ["fig5_fagl-lite-quick-d1_single_1000000.png"]
+    assert not (tmp_path / "r" / "checkpoints").exists()
+    missing = invoke("plot", "--kind", "fig5", "--method", "vgl", "--profile", "smoke", "--results", tmp_path / "r",
+                     "--out", out)  # fmt: skip
+    assert_one_line_error(missing, "no trained vgl-lite-smoke-d1 in")
