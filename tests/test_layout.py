@@ -7,7 +7,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("fagl_bench", "baselines")
-MAX_LINES = 350
+MAX_LINES = 300
 
 
 def modules() -> dict[str, Path]:
@@ -69,7 +69,7 @@ def test_the_cycle_finder_finds_a_cycle():
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
 
-def test_no_module_is_over_350_lines():
+def test_no_module_is_over_300_lines():
     long = {name: n for name, path in modules().items() if (n := len(path.read_text().splitlines())) > MAX_LINES}
     assert not long
 

@@ -9,7 +9,8 @@ import torch
 from torch import nn
 
 from baselines.ain import BACKGROUND, GRASPABLE, IGNORE, UNGRASPABLE, AinMethod, line_targets
-from baselines.fcgqcnn import CROP_PX, GQCNN, depth_bins
+from baselines.fcgqcnn import CROP_PX, depth_bins
+from baselines.gqcnn import GQCNN
 from baselines.vgl import VGL_NETS, VglMethod, VglNet
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.rotations import crop, rotate_pixel

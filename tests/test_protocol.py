@@ -96,6 +96,22 @@ def test_the_retry_memory_blocks_what_failed_until_the_scene_changes():
     assert not memory.tried and not memory.blocked((224, 224)).any()
 
 
+@pytest.mark.parametrize(("added", "same_scene"), [(170, True), (180, False)])
+def test_the_retry_memory_calls_a_tenth_of_the_union_changed_a_new_scene(added, same_scene):
+    # a 40 x 40 part (1600 cells), then `added` cells of another part appear elsewhere: the masks'
+    # union-DEG is added / (1600 + added): 170 / 1770 = 0.0960, below the 0.10 threshold (the same
+    # scene: what was tried stays blocked); 180 / 1780 = 0.1011, above it (a new scene)
+    color = np.full((224, 224, 3), 30, np.uint8)
+    color[100:140, 100:140] = 200
+    after = color.copy()
+    after[10:20, 10 : 10 + added // 10] = 200
+    memory, depth = RetryMemory(), np.zeros((224, 224), np.float32)
+    memory.see(Observation(color, depth))
+    memory.remember(120, 120)
+    memory.see(Observation(after, depth))
+    assert memory.is_blocked(120, 120) == same_scene
+
+
 def test_a_greedy_method_does_not_repeat_a_grasp_on_an_unchanged_scene():
     method = FaglMethod(MethodContext(seed=3), FaglConfig())
     rng = np.random.default_rng(0)
