@@ -32,12 +32,14 @@ def test_gaussian_noise_has_sd_5_mm_and_no_bias(model):
 
 
 def test_trans_reads_across_a_step_as_often_as_a_shift_rounds_over():
-    step = np.full((400, 100), 0.6, np.float32)
+    step = np.full((20000, 100), 0.6, np.float32)
     step[:, 50:] = 0.5
     seen = CameraNoise("trans").apply(step, 1, 0)
     across = np.mean(seen[:, 49] < 0.55)  # the column left of the step reads the right side
-    # when its column shift rounds to +1 or more: P(N(0, 1) > 0.5) = 0.3085 (rows stay on the same side)
-    assert across == pytest.approx(0.3085, abs=0.05)
+    # when its column shift rounds to +1 or more: P(N(0, 1) > 0.5) = 0.3085 (rows stay on the same
+    # side); over 20000 rows the share's sd is 0.0033, so 0.012 is 3.7 sd, and a jitter of 1.1 px
+    # (P(N(0, 1.1) > 0.5) = 0.3247), 1.2 px (0.3385) or 0.9 px (0.2893) falls outside
+    assert across == pytest.approx(0.3085, abs=0.012)
 
 
 def test_dex_scales_each_scene_once_with_a_gamma_of_mean_1_and_sd_3_percent():

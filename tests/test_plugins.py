@@ -108,7 +108,14 @@ def test_a_plugin_from_an_entry_point_runs_tables_and_compares(plugins, tmp_path
     assert table.exit_code == 0 and "lowest,single" in table.output and "random,single" in table.output
     versus = CliRunner().invoke(app, ["table", "--results", str(results), "--versus", "lowest", "--format", "csv"])
     assert versus.exit_code == 0, versus.output
-    assert "random" in versus.output and "within noise" in versus.output  # one seed: never a finding
+    import io
+
+    import pandas as pd
+
+    verdicts = pd.read_csv(io.StringIO(versus.output)).filter(like="verdict")
+    assert len(verdicts) == 1 and set(verdicts.columns) >= {"GSR verdict", "AADG verdict"}  # random, single
+    # one seed: never a finding, at most a direction with its seed count
+    assert set(verdicts.stack()) <= {"within noise", "better? (1 seed)", "worse? (1 seed)"}
 
 
 def test_a_method_named_module_attr_is_registered_under_its_own_name_and_run(tmp_path):
