@@ -84,13 +84,18 @@ def test_checkpoint_round_trip(trained, observations, tmp_path):
     assert again.epsilon == method.epsilon
 
 
-def test_bf16_and_fp32_choose_the_same_grasp(trained, observations):
+def test_bf16_and_fp32_choose_the_same_grasp(trained, observations, monkeypatch):
     results, _, _ = trained
     method = load_trained(results, SMOKE)
+    monkeypatch.setenv("FAGL_BENCH_BF16", "always")  # bf16 on any CPU (emulated where it is not native)
     method.dqn.config = replace(method.dqn.config, bf16=True)
     fast = [method.act(obs) for obs in observations]
+    fast_q = [method.affordance(obs) for obs in observations]
     method.dqn.config = replace(method.dqn.config, bf16=False)
     exact = [method.act(obs) for obs in observations]
+    # the first maps were computed in bf16: not one of them is the float32 map (else this compared
+    # float32 with float32, as it did on a CPU without native bf16)
+    assert all(not np.array_equal(f, method.affordance(obs)) for f, obs in zip(fast_q, observations))
     for a, b, obs in zip(fast, exact, observations):
         q = method.affordance(obs)  # float32
         row, col, angle = a.pixel
