@@ -6,18 +6,24 @@ applied to a copy of this checkout, with the fast suite run against the copy.
     python benchmarks/mutants.py --tests tests/test_grasp_rules.py tests/test_rss.py
     python benchmarks/mutants.py --at 738662d^    # the table before: that commit's code and tests
     python benchmarks/mutants.py --shard 0/2 & python benchmarks/mutants.py --shard 1/2   # on 2 cores
+    python benchmarks/mutants.py --out mutants.csv --timeout 600
 
 Against the fast suite, each mutant's own test file runs first and the rest only if it survives
-there, so a caught mutant costs seconds and a survivor the whole suite; a test that fails on the
-unmutated copy too is an error, not a catch. With --at, a mutant whose code is not in that commit
-reads n/a. Prints one line per mutant (caught or survived, the first failing test, seconds) and
-exits 1 if any survived. A mutant whose text is not found exactly once is an error: the rule
-moved, and the list here must follow it.
+there, so a caught mutant costs seconds and a survivor the whole suite. A mutant is **caught**
+only when a named test fails with it and passes on the unmutated copy; anything else is reported
+as what it is, never as a catch: `error` (collection or fixture error, pytest's own failure, or
+the failing test fails without the mutant too), `timeout` (past --timeout seconds: a mutant that
+hangs), `crash` (pytest killed, e.g. out of memory). With --at, a mutant whose code is not in that
+commit reads n/a. Prints one line per mutant (its result, seconds, the failing test or what went
+wrong), writes the same table to --out (CSV) if given, and exits 1 unless every mutant tried was
+caught. A mutant whose text is not found exactly once is an error: the rule moved, and the list
+here must follow it.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import re
 import shutil
@@ -110,26 +116,47 @@ def apply(mutant: Mutant, tree: Path, strict: bool = True) -> bool:
     return True
 
 
-def run_suite(tree: Path, tests: list[str]) -> tuple[bool, str]:
-    """(caught, the first failing test) of pytest on `tree`: the fast suite when `tests` is empty."""
+@dataclass(frozen=True)
+class Outcome:
+    kind: str  # passed, failed, error, timeout or crash
+    detail: str = ""  # the first failing test (failed), or what went wrong
+
+
+def run_suite(tree: Path, tests: list[str], timeout: float) -> Outcome:
+    """What pytest on `tree` gave: the fast suite when `tests` is empty, stopping at the first failure."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
-    done = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+    command = [sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "-p", "no:cacheprovider", *tests]
+    try:
+        done = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return Outcome("timeout", f"past {timeout:.0f} s")
+    if done.returncode < 0 or done.returncode >= 128:  # killed by a signal (137: out of memory)
+        return Outcome("crash", f"pytest exit {done.returncode}")
+    if done.returncode == 0:
+        return Outcome("passed")
     failed = re.search(r"^FAILED (\S+)", done.stdout, re.MULTILINE)
-    return done.returncode != 0, failed.group(1) if failed else ""
+    if done.returncode == 1 and failed:
+        return Outcome("failed", failed.group(1))
+    errors = re.search(r"^ERROR (\S+)", done.stdout, re.MULTILINE)
+    last = (done.stdout.strip().splitlines() or [""])[-1]
+    return Outcome("error", f"{errors.group(1)} errored" if errors else f"pytest exit {done.returncode}: {last}")
 
 
-def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path) -> tuple[bool, str]:
-    """Is the mutant caught? With no `tests` named: its own test file first and, if it survives
-    there, the whole fast suite (a test of the fast suite that fails has caught it either way).
-    A test that fails also on `clean`, the unmutated copy, caught nothing: that is an error."""
+def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path, timeout: float) -> Outcome:
+    """Is the mutant caught? With no `tests` named: its own test file first and, if it passes
+    there, the whole fast suite. `caught` only when a named test fails and that test passes on
+    `clean`, the unmutated copy; `survived` when everything passed; else what went wrong."""
     target = f"tests/{mutant.target}.py"
-    caught, first = run_suite(tree, [target]) if not tests and (tree / target).is_file() else (False, "")
-    if not caught:
-        caught, first = run_suite(tree, tests)
-    if caught and first and run_suite(clean, [first])[0]:
-        raise SystemExit(f"error: {first} fails with no mutant too; fix it before reading the table")
-    return caught, first
+    outcome = run_suite(tree, [target], timeout) if not tests and (tree / target).is_file() else Outcome("passed")
+    if outcome.kind == "passed":
+        outcome = run_suite(tree, tests, timeout)
+    if outcome.kind == "passed":
+        return Outcome("SURVIVED")
+    if outcome.kind != "failed":
+        return outcome
+    if run_suite(clean, [outcome.detail], timeout).kind != "passed":
+        return Outcome("error", f"{outcome.detail} fails without the mutant too")
+    return Outcome("caught", outcome.detail)
 
 
 def prepared(folder: Path, at: str) -> Path:
@@ -150,13 +177,15 @@ def main() -> int:
     parser.add_argument("--tests", nargs="*", default=[], help="Test files or ids (default: the fast suite).")
     parser.add_argument("--at", default="", help="Mutate this commit's tree, run its own tests.")
     parser.add_argument("--shard", default="0/1", help="K/N: every N-th mutant from the K-th (run N at once).")
+    parser.add_argument("--timeout", type=float, default=1800, help="Seconds one pytest run may take.")
+    parser.add_argument("--out", type=Path, help="Write the table here as CSV too.")
     args = parser.parse_args()
     k, n = (int(v) for v in args.shard.split("/"))
     chosen = [m for i, m in enumerate(MUTANTS) if args.only in m.name and i % n == k]
-    survived = tried = 0
+    table = []
     with tempfile.TemporaryDirectory() as scratch:
         clean = prepared(Path(scratch) / "clean", args.at)
-        print(f"{'mutant':<36} {'result':<9} {'seconds':>7}  first failing test")
+        print(f"{'mutant':<36} {'result':<9} {'seconds':>7}  failing test, or what went wrong")
         for mutant in chosen:
             with tempfile.TemporaryDirectory() as folder:
                 tree = prepared(Path(folder), args.at)
@@ -164,13 +193,18 @@ def main() -> int:
                     print(f"{mutant.name:<36} {'n/a':<9} {'':>7}  (its code is not at {args.at})", flush=True)
                     continue
                 start = time.perf_counter()
-                caught, first = catch(tree, mutant, args.tests, clean)
-            tried += 1
-            survived += not caught
-            result = "caught" if caught else "SURVIVED"
-            print(f"{mutant.name:<36} {result:<9} {time.perf_counter() - start:>7.0f}  {first}", flush=True)
-    print(f"{tried - survived} of {tried} mutants caught")
-    return 1 if survived else 0
+                outcome = catch(tree, mutant, args.tests, clean, args.timeout)
+            seconds = time.perf_counter() - start
+            table.append((mutant.name, outcome.kind, round(seconds), outcome.detail))
+            print(f"{mutant.name:<36} {outcome.kind:<9} {seconds:>7.0f}  {outcome.detail}", flush=True)
+    caught = sum(kind == "caught" for _, kind, _, _ in table)
+    print(f"{caught} of {len(table)} mutants caught")
+    if args.out:
+        with open(args.out, "w", newline="") as out:
+            writer = csv.writer(out)
+            writer.writerow(["mutant", "result", "seconds", "detail"])
+            writer.writerows(table)
+    return 0 if caught == len(table) else 1
 
 
 if __name__ == "__main__":
