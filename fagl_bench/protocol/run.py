@@ -113,18 +113,7 @@ def _run_locked(config: EvalConfig, store: ResultStore, how: Execution, on_attem
     previous = None if how.force else store.manifest(run_id)  # --force replaces even a damaged run
     done: list[dict] = []
     if previous:
-        if previous.get("version") != __version__:
-            raise FaglError(
-                f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "
-                "use --force to replace it, or another --results folder"
-            )
-        wanted = json.loads(json.dumps(config.identity()))
-        # a field older manifests lack (`overrides`) was at its default: the run id,
-        # which is the same, names every field they set
-        stored = previous.get("config", {})
-        changed = ", ".join(f"{k}={stored[k]!r}" for k in wanted if k in stored and stored[k] != wanted[k])
-        if changed:
-            raise FaglError(f"run {run_id} is stored with {changed}; use --force to replace it")
+        check_stored(config, previous)
         if previous.get("complete"):
             return RunResult(run_id, store.read_rows(run_id), previous.get("wall_s", 0.0), True, store.run_dir(run_id))
         done = _finished_scenes(store, run_id, previous)
@@ -178,6 +167,24 @@ def _run_locked(config: EvalConfig, store: ResultStore, how: Execution, on_attem
     wall = time.perf_counter() - start
     store.write_manifest(run_id, manifest(config, wall, len(rows), True, scenes_done, how.device) | source)
     return RunResult(run_id, pd.DataFrame(rows), wall, False, store.run_dir(run_id))
+
+
+def check_stored(config: EvalConfig, previous: dict) -> None:
+    """Refuse to resume or return a stored run of this id written by another version, or with
+    other settings (one error line naming them)."""
+    run_id = config.run_id
+    if previous.get("version") != __version__:
+        raise FaglError(
+            f"run {run_id} was stored by fagl-bench {previous.get('version')} (this is {__version__}); "
+            "use --force to replace it, or another --results folder"
+        )
+    wanted = json.loads(json.dumps(config.identity()))
+    # a field older manifests lack (`overrides`) was at its default: the run id,
+    # which is the same, names every field they set
+    stored = previous.get("config", {})
+    changed = ", ".join(f"{k}={stored[k]!r}" for k in wanted if k in stored and stored[k] != wanted[k])
+    if changed:
+        raise FaglError(f"run {run_id} is stored with {changed}; use --force to replace it")
 
 
 def _finished_scenes(store: ResultStore, run_id: str, previous: dict) -> list[dict]:

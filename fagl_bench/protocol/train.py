@@ -98,19 +98,7 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
         log = read_parquet(log_path, remedy) if log_path.exists() else pd.DataFrame()
         return TrainResult(config.run_id, log, final, config.budget, config.budget, 0.0)
     method = config.build(device=device)
-    position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
-    log_rows: list[dict] = []
-    if latest.exists():
-        meta = method.load(latest)
-        check_meta(meta, config)
-        if offline and "scene_offset" not in meta:
-            raise FaglError(
-                f"{latest} was written by an earlier version, whose training scenes are not "
-                "replayed this way; remove it (or use another --results) to train again"
-            )
-        position.update({k: int(meta.get(k, 0)) for k in position})
-        if log_path.exists():
-            log_rows = read_parquet(log_path, remedy).to_dict("records")[: position["grasps_done"]]
+    position, log_rows = _resumed(method, config, latest, log_path, remedy)
     resumed_from = position["grasps_done"]
     events = EventLog(folder, resumed_from)
 
@@ -150,6 +138,24 @@ def _train_locked(config: TrainConfig, folder: Path, on_grasp, stop_after, worke
         resumed_from,
         time.perf_counter() - start,
     )
+
+
+def _resumed(method, config: TrainConfig, latest: Path, log_path: Path, remedy: str) -> tuple[dict, list[dict]]:
+    """The position in the budget and the log rows so far: from the latest checkpoint (loaded
+    into `method`) and the log up to it, or the start when there is none."""
+    position = {"grasps_done": 0, "scene_counter": 0, "scene_offset": 0, "stage_index": 0}
+    if not latest.exists():
+        return position, []
+    meta = method.load(latest)
+    check_meta(meta, config)
+    if config.spec.offline_data and "scene_offset" not in meta:
+        raise FaglError(
+            f"{latest} was written by an earlier version, whose training scenes are not "
+            "replayed this way; remove it (or use another --results) to train again"
+        )
+    position.update({k: int(meta.get(k, 0)) for k in position})
+    log_rows = read_parquet(log_path, remedy).to_dict("records")[: position["grasps_done"]] if log_path.exists() else []
+    return position, log_rows
 
 
 def _learn_on_policy(method, config: TrainConfig, position: dict, learned, workers: int) -> dict:
