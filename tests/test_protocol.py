@@ -185,10 +185,18 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
 
     rows = stored_rows(tmp_path)
     assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
-    base = FeedbackConfig()
+    def by_hand(g: bool, p: float) -> float:  # Eq. 9 under the base C = {0, 1/4, 1/2, 3/4}, r = 1, e = 1/2
+        if not g:
+            return 0.0
+        if 1 - p <= 0.25:  # A at or below 1 - c_3
+            return 0.5
+        return 1 + (1.0 if p <= 0 else 0.75 if p <= 0.25 else 0.5 if p <= 0.5 else 0.25)  # r + A_hat (Eq. 8)
+
+    trained_under_2c = EvalConfig("fagl", "single", profile="smoke", overrides={"delta": 2.0})
+    assert trained_under_2c.labels.c == (0.0, 0.25, 0.5, 0.75)  # its rows: the base C, not {0, 1/2, 1, 3/2}
     for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
-        deg = getattr(row, deg_column(base.deg_norm))  # make_attempt's DEG reads this under every norm but hw
-        assert row.feedback == pytest.approx(base.label(make_attempt(bool(row.g), deg_union=deg)).feedback)
+        p = getattr(row, deg_column(FeedbackConfig().deg_norm))
+        assert row.feedback == pytest.approx(by_hand(bool(row.g), p)), (row.label, row.g, p)
 
 
 def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():
