@@ -32,3 +32,13 @@ def make_deg(union: float, hw: float | None = None) -> Deg:
     hw = union / 10 if hw is None else hw
     size = round(changed / hw) if hw else 2**62
     return Deg(changed=changed, changed_tol=changed, size=size, union=whole, footprint=whole)
+
+
+def feedback_by_hand(g: bool, p: float) -> float:
+    """Eq. 9 written out for the base tolerance C = {0, 1/4, 1/2, 3/4} (n = 3), r = 1, e = 1/2:
+    0 for a failure; e when A = 1 - P is at or below 1 - c_3; else r + A_hat (Eq. 8)."""
+    if not g:
+        return 0.0
+    if 1 - p <= 0.25:
+        return 0.5
+    return 1 + (1.0 if p <= 0 else 0.75 if p <= 0.25 else 0.5 if p <= 0.5 else 0.25)

@@ -27,7 +27,7 @@ from fagl_bench.quality import FeedbackConfig
 from fagl_bench.registry import make_method
 from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 from fagl_bench.types import Grasp, Observation, deg_column
-from tests.helpers import make_attempt
+from tests.helpers import feedback_by_hand, make_attempt
 
 from .test_resume_parallel import comparable
 
@@ -185,18 +185,11 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
 
     rows = stored_rows(tmp_path)
     assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
-    def by_hand(g: bool, p: float) -> float:  # Eq. 9 under the base C = {0, 1/4, 1/2, 3/4}, r = 1, e = 1/2
-        if not g:
-            return 0.0
-        if 1 - p <= 0.25:  # A at or below 1 - c_3
-            return 0.5
-        return 1 + (1.0 if p <= 0 else 0.75 if p <= 0.25 else 0.5 if p <= 0.5 else 0.25)  # r + A_hat (Eq. 8)
-
     trained_under_2c = EvalConfig("fagl", "single", profile="smoke", overrides={"delta": 2.0})
     assert trained_under_2c.labels.c == (0.0, 0.25, 0.5, 0.75)  # its rows: the base C, not {0, 1/2, 1, 3/2}
     for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
         p = getattr(row, deg_column(FeedbackConfig().deg_norm))
-        assert row.feedback == pytest.approx(by_hand(bool(row.g), p)), (row.label, row.g, p)
+        assert row.feedback == pytest.approx(feedback_by_hand(bool(row.g), p)), (row.label, row.g, p)
 
 
 def test_in_order_hands_calls_out_ahead_and_takes_them_back_in_order():

@@ -18,6 +18,7 @@ from fagl_bench.report import outputs
 from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor, succeeded
 from fagl_bench.types import Grasp
+from tests.helpers import feedback_by_hand
 
 from .test_cli import assert_one_line_error
 
@@ -51,7 +52,8 @@ def test_a_double_pick_fails_strict_and_succeeds_under_the_papers_rule(world, ca
     paper, bodies = double_pick(world, camera, "paper")
     assert paper.outcome == "multi_pick" and paper.g
     label = FeedbackConfig().label(paper)
-    assert label.adg_hat > 0 and label.feedback == pytest.approx(1.0 + label.adg_hat)  # Eq. 9 with g = 1
+    p = paper.deg.value(FeedbackConfig().deg_norm)  # the grasped part's disturbance, measured
+    assert 0 < p < 0.75 and label.feedback == pytest.approx(feedback_by_hand(True, p))  # Eq. 9 with g = 1
     # the grasped part is the one nearest the grasp (the cube's centre 14 mm away, the cuboid's
     # 21 mm, though the cuboid was added first): only the cuboid's motion counts, and the cube
     # leaves the scene (here the put-back shifted it 12 mm, so the re-grasp misses it: removed all
