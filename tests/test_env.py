@@ -5,10 +5,14 @@ from gymnasium.utils.env_checker import check_env
 from fagl_bench.envs import ENV_ID, RestorativeGraspEnv
 
 
-def test_env_passes_the_gymnasium_checker():
+def test_env_passes_the_gymnasium_checker_with_the_papers_spaces():
     env = RestorativeGraspEnv(scenario="single", objects="blocks")
     try:
-        check_env(env, skip_render_check=True)
+        check_env(env, skip_render_check=True)  # raises on any break of the Env API
+        # 224 x 224 heightmaps at 2 mm a cell, color and depth up to 0.25 m; a cell and one of 18 angles
+        assert env.observation_space["color"].shape == (224, 224, 3)
+        assert env.observation_space["depth"].shape == (224, 224) and env.observation_space["depth"].high.max() == 0.25
+        assert env.action_space.nvec.tolist() == [224, 224, 18]
     finally:
         env.close()
 
