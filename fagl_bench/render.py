@@ -42,13 +42,14 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     objects = object_set_name(summary.objects)
     title = (
         f"{which}: {objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
-        "± half the 95 % bootstrap interval; mm: mean true displacement of the other parts"
+        "± half the 95 % interval (docs/design.md 7.31); mm: mean true displacement of the other parts; "
+        "sc: evaluation scenes"
     )
     out = Table(title=title, box=box.SIMPLE_HEAD)
     out.add_column("method", no_wrap=True)
     short = {"single": "single", "scattered": "scatter", "cluttered": "clutter"}
-    columns = (("GSR", True), ("AADG", True), ("F", True), ("disturbance_mm", False))  # AADG|g=1: markdown, csv
-    heading = {"disturbance_mm": "mm"}
+    columns = (("GSR", True), ("AADG", True), ("F", True), ("disturbance_mm", False), ("scenes", False))
+    heading = {"disturbance_mm": "mm", "scenes": "sc"}  # AADG|g=1: markdown, csv
     for s in summary.scenarios:
         for metric, _ in columns:
             out.add_column(f"{short.get(s, s)}\n{heading.get(metric, metric)}", justify="right", no_wrap=True)

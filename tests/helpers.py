@@ -42,3 +42,25 @@ def feedback_by_hand(g: bool, p: float) -> float:
     if 1 - p <= 0.25:
         return 0.5
     return 1 + (1.0 if p <= 0 else 0.75 if p <= 0.25 else 0.5 if p <= 0.5 else 0.25)
+
+
+def synthetic_cell(rng, seeds: int, mean: float, seed_k: float, scene_k: float, scenes=(1, 2, 3), attempts: int = 30):
+    """A cell with known variance at three levels: each seed's rate theta ~ Beta with mean `mean`
+    and concentration `seed_k`; a seed's attempts split at random over a number of scenes drawn
+    from `scenes`, each scene's rate ~ Beta with mean theta and concentration `scene_k`; Bernoulli
+    attempts. Returns the strata (report/stats.Attempts) and each seed's theta."""
+    import numpy as np
+
+    from fagl_bench.report.stats import Attempts
+
+    strata, thetas = [], []
+    for k in range(seeds):
+        theta = rng.beta(mean * seed_k, (1 - mean) * seed_k)
+        j = int(rng.choice(scenes))
+        cuts = np.sort(rng.choice(np.arange(1, attempts), j - 1, replace=False)) if j > 1 else []
+        sizes = np.diff(np.concatenate([[0], cuts, [attempts]])).astype(int)
+        rates = rng.beta(theta * scene_k, (1 - theta) * scene_k, size=j)
+        g = np.concatenate([rng.random(n) < p for n, p in zip(sizes, rates)])
+        strata.append(Attempts(g, np.ones(attempts), np.repeat(np.arange(j), sizes), k))
+        thetas.append(theta)
+    return strata, np.array(thetas)

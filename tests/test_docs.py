@@ -161,3 +161,36 @@ def test_every_relative_link_of_the_docs_reaches_a_file_and_its_heading():
             if not path.exists() or (anchor and path.suffix == ".md" and anchor not in anchors(path)):
                 broken.append(f"{page.relative_to(ROOT)}: {target}")
     assert not broken
+
+
+def test_the_survival_table_reads_the_committed_comparisons():
+    # docs/results.md: every earlier finding, and what the intervals that count seeds make of it
+    results = (ROOT / "docs" / "results.md").read_text()
+    rows = table_rows(results, "| study | difference | objects | scenario | GSR | AADG | AADG\\|g=1 |")
+    folders = {"paper budget": "paper", "paper's rule": "quick-paper"}
+    robustness = pd.read_csv(ROOT / "results" / "studies" / "noise" / "robustness.csv")
+    printed = re.compile(r"^(held|lost|new) \(([+-]\d\.\d\d) \[([+-]\d\.\d\d), ([+-]\d\.\d\d)\]\)$")
+    for study, difference, objects, scenario, *cells in rows:
+        if study in folders:
+            versus = pd.read_csv(ROOT / "results" / "studies" / folders[study] / f"versus_fagl_{objects}.csv")
+            peer = difference.split(" - ")[1]
+            r = versus[(versus["peer"].str.split("-").str[0] == peer) & (versus["scenario"] == scenario)]
+            value = "{}"
+        else:
+            method, camera = difference.split(" through ")
+            kind = study.split(" ")[1]
+            part = robustness[(robustness["table"] == kind) & (robustness["scenario"] == scenario)]
+            column = "camera" if kind == "drop" else "trained through"
+            r = part[(part["label"].str.split("[-@]").str[0] == method.split(" ")[0]) & (part[column] == camera)]
+            value = "{} change"
+        assert len(r) == 1, (study, difference, scenario)
+        r = r.iloc[0]
+        for cell, metric in zip(cells, ("GSR", "AADG", "AADG|g=1")):
+            match = printed.match(cell)
+            if not match:
+                assert cell in ("", "-"), cell
+                continue
+            state, *numbers = match.groups()
+            expected = (r[value.format(metric)], r[f"{metric}_lo"], r[f"{metric}_hi"])
+            assert numbers == [f"{v:+.2f}" for v in expected], (study, difference, scenario, metric)
+            assert (state in ("held", "new")) == (r[f"{metric} verdict"] != "within noise"), cell

@@ -127,9 +127,7 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "co
     return pd.DataFrame(out)
 
 
-def field_effects(
-    rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list], what: str = "field"
-) -> pd.DataFrame:
+def field_effects(rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list], what: str = "field") -> pd.DataFrame:
     """What each field of the grid carries: the baseline (every field at its first value) minus
     the variant with that one field at each other value, per scenario and metric, from the rows
     of the template's method (selected by the labels of the two variants)."""

@@ -2,8 +2,8 @@
 true disturbance per method and scenario; or the failures broken down by outcome.
 
 Rows of several seeds (training seeds and disjoint evaluation scene sets) pool into one cell:
-the value is computed over all its attempts, and the interval is the stratified bootstrap of
-`report/stats.py` (attempts resampled within each seed, so every replicate keeps each seed's share).
+the value is computed over all its attempts, and the interval is `report/stats.py`'s (the seeds
+as clusters from 3 seeds on, else the scenes); every cell says how many scenes stand behind it.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
 from fagl_bench.names import SCENARIOS
 from fagl_bench.protocol.store import DamagedFile, ResultStore
 from fagl_bench.report.labels import method_rank, object_set_name, paper_label, success_rule, table_label
-from fagl_bench.report.stats import Attempts, interval
+from fagl_bench.report.stats import Attempts, interval, scenes
 from fagl_bench.types import OUTCOMES
 
 METRICS = ("GSR", "AADG", "F", "AADG|g=1", "n")
@@ -29,7 +29,7 @@ WITH_CI = ("GSR", "AADG", "F")
 @dataclass(frozen=True)
 class SummaryTable:
     """Metrics per (method, scenario): `cells[(method, scenario)] = {metric: value}`, with
-    `<metric>_lo` / `<metric>_hi` for the interval, `seeds`, `disturbance_mm` and `success_rule`
+    `<metric>_lo` / `<metric>_hi` for the interval, `seeds`, `scenes`, `disturbance_mm` and `success_rule`
     (the one string: 'strict' or 'paper')."""
 
     objects: str
@@ -58,7 +58,8 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
             "disturbance_mm": float(group["disturbance_mean_mm"].mean()) if "disturbance_mean_mm" in group else np.nan,
             "success_rule": success_rule(group),
         }
-        strata = [Attempts(g[seeds == k], a[seeds == k]) for k in np.unique(seeds)]
+        strata = cell_strata(group)
+        cell["scenes"] = float(scenes(strata))
         for metric in WITH_CI:
             cell[f"{metric}_lo"], cell[f"{metric}_hi"] = interval(metric, strata, alpha)
         cells[(method, scenario)] = cell
@@ -67,6 +68,15 @@ def summarize(rows: pd.DataFrame, objects: str = "seen", alpha: float = 0.5) -> 
     scenarios = tuple(s for s in SCENARIOS if any(sc == s for _, sc in cells))
     norms = tuple(sorted(chosen["deg_norm"].unique())) if len(chosen) else ()
     return SummaryTable(objects, norms, methods, scenarios, cells, alpha)
+
+
+def cell_strata(group: pd.DataFrame) -> list[Attempts]:
+    """A cell's attempts, one stratum per seed, each attempt with its evaluation scene (rows
+    without a scene column count every attempt as its own scene)."""
+    seeds = group["seed"].to_numpy() if "seed" in group else np.zeros(len(group), int)
+    scene = group["scene_seed"].to_numpy() if "scene_seed" in group else np.arange(len(group))
+    g, a = group["g"].to_numpy(bool), group["adg"].to_numpy(float)
+    return [Attempts(g[seeds == k], a[seeds == k], scene[seeds == k], int(k)) for k in np.unique(seeds)]
 
 
 def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
@@ -86,7 +96,7 @@ def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
 
 
 def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label) -> str:
-    metrics = METRICS[:4]
+    metrics = (*METRICS[:4], "scenes")
     header = "| method | " + " | ".join(f"{s} {md(m)}" for s in table.scenarios for m in metrics) + " |"
     rule = "|---|" + "---:|" * (len(metrics) * len(table.scenarios))
     lines = [header, rule]
@@ -98,7 +108,11 @@ def to_markdown(table: SummaryTable, paper: dict | None = None, key=paper_label)
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
         reference = (paper or {}).get
         if paper is not None and any(reference((key(method), s)) for s in table.scenarios):
-            cells = [format_cell(reference((key(method), s)), m) for s in table.scenarios for m in metrics]
+            cells = [
+                format_cell(reference((key(method), s)), m) if m != "scenes" else ""
+                for s in table.scenarios
+                for m in metrics
+            ]
             lines.append(f"| *paper: {key(method)}* | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -128,6 +142,8 @@ def format_cell(values: dict | None, metric: str, ci: bool = False, compact: boo
     """'0.80', or with its interval '0.80 [0.63, 0.93]' (compact: '0.80±.15', the half width)."""
     if not values or pd.isna(values.get(metric, float("nan"))):
         return "-"
+    if metric in ("n", "scenes"):
+        return f"{int(values[metric])}"
     text = f"{values[metric]:.2f}"
     lo, hi = values.get(f"{metric}_lo"), values.get(f"{metric}_hi")
     if ci and lo is not None and hi is not None:

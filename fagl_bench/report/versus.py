@@ -1,9 +1,10 @@
 """`fagl-bench table --versus fagl`: one method against each peer, per scenario and object set.
 
 For every metric, the difference (reference minus peer) over the pooled attempts with its
-stratified interval (`report/stats.py`), and the probability of improvement over the seeds' own
-scores. A difference is called a finding only when its interval excludes 0 and both sides stand on
-at least MIN_SEEDS seeds; otherwise the cell reads "within noise" (or names the missing seeds).
+interval (`report/stats.py`: paired seed by seed from 3 seeds a side), and the probability of
+improvement over the seeds' own scores. A difference is called a finding only when its interval
+excludes 0 and both sides stand on at least MIN_SEEDS seeds; otherwise the cell reads "within
+noise" (or names the missing seeds).
 """
 
 from __future__ import annotations
@@ -14,14 +15,11 @@ import pandas as pd
 from fagl_bench.errors import FaglError
 from fagl_bench.names import SCENARIOS, SUBJECT
 from fagl_bench.report.labels import method_rank, noise_of, paper_label, published, table_label, without_noise
-from fagl_bench.report.stats import METRICS, Attempts, difference, probability_of_improvement, seed_scores
+from fagl_bench.report.stats import METRICS, difference, probability_of_improvement, seed_scores
+from fagl_bench.report.tables import cell_strata as strata
 from fagl_bench.report.tables import md
 
 MIN_SEEDS = 3
-
-
-def strata(group: pd.DataFrame) -> list[Attempts]:
-    return [Attempts(s["g"].to_numpy(bool), s["adg"].to_numpy(float)) for _, s in group.groupby("seed")]
 
 
 def reference_label(rows: pd.DataFrame, reference: str) -> str:
