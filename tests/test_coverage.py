@@ -85,3 +85,21 @@ def test_one_seeds_interval_covers_its_own_network_when_it_has_scenes_enough():
     print(f"  {covered[(1, 2, 3)] / DRAWS:.3f} over 1-3 scenes (a pile or three cannot show the scenes' spread)")
     assert 0.90 <= covered[(8, 12, 16)] / DRAWS <= 0.97
     assert covered[(1, 2, 3)] / DRAWS < 0.85
+
+
+def test_the_variance_components_come_back_from_cells_that_have_them():
+    from fagl_bench.report.stats import components
+
+    # seed rate ~ Beta(4, 4): variance 0.25 / 9; scene rate ~ Beta with mean theta and
+    # concentration 4: variance E[theta (1 - theta)] / 5; the attempts' Bernoulli variance the rest
+    rng = np.random.default_rng(42)
+    estimates = np.mean(
+        [
+            (c.seed, c.scene, c.attempt)
+            for c in (components(synthetic_cell(rng, 3, 0.5, 8, 4, (8, 12, 16))[0]) for _ in range(DRAWS))
+        ],
+        axis=0,
+    )
+    seed = 0.25 / 9
+    scene = (0.25 - seed) / 5
+    assert estimates == pytest.approx((seed, scene, 0.25 - seed - scene), rel=0.12)

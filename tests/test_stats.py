@@ -122,3 +122,26 @@ def test_learning_curve_bands_are_the_t_interval_of_the_seeds_mean():
 def test_aadg_given_success_without_any_success_is_undefined():
     assert np.isnan(interval("AADG|g=1", [seed(0, n=10)])).all()  # no success anywhere: undefined
     assert probability_of_improvement([0.7, np.nan], [0.5, 0.6]) == 1.0  # the undefined seed has no say
+
+
+def test_variance_components_split_seeds_scenes_and_attempts():
+    from fagl_bench.report.stats import components
+
+    def cell(*scenes_of_seeds):  # each seed a list of scenes, each scene its attempts' g
+        return [
+            Attempts(np.array([g for scene in seed for g in scene], bool), np.ones(sum(map(len, seed))),
+                     np.repeat(np.arange(len(seed)), [len(scene) for scene in seed]), k)
+            for k, seed in enumerate(scenes_of_seeds)
+        ]  # fmt: skip
+
+    # seeds alike (0.5 each), one seed's scenes all-or-nothing: attempts' within-scene variance
+    # (0 + 0 + 0.5 + 0.5) / (8 - 4) = 0.25, scenes' mean square (0.5 + 0.5) / (4 - 2) = 0.5 over an
+    # effective size of (8 - 4) / 2 = 2, so the scenes' component (0.5 - 0.25) / 2; no seed spread
+    c = components(cell([[1, 1], [0, 0]], [[1, 0], [1, 0]]))
+    assert (c.seed, c.scene, c.attempt) == pytest.approx((0.0, 0.125, 0.25))
+    assert (c.scenes_per_seed, c.attempts_per_scene) == (2.0, 2.0)
+    # one seed always succeeds, the other never: all of it is the seeds' (var of 1 and 0 = 0.5)
+    c = components(cell([[1, 1], [1, 1]], [[0, 0], [0, 0]]))
+    assert (c.seed, c.scene, c.attempt) == pytest.approx((0.5, 0.0, 0.0))
+    # 3 seeds, 1 scene of 30 each: half width t(2) sqrt(0.5 / 3) from the seeds alone
+    assert c.half_width(3, 1, 30) == pytest.approx(T2 * np.sqrt(0.5 / 3))

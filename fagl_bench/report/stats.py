@@ -195,6 +195,52 @@ def difference(name: str, x: list[Attempts], y: list[Attempts], alpha: float = 0
     return float(delta), max(-1.0, delta - h), min(1.0, delta + h)
 
 
+@dataclass(frozen=True)
+class Components:
+    """A cell's GSR variance at three levels (moment estimators, each floored at 0): between
+    seeds' rates, between scenes' rates within a seed, between attempts within a scene; with the
+    cell's scenes per seed and attempts per scene (means)."""
+
+    seed: float
+    scene: float
+    attempt: float
+    scenes_per_seed: float
+    attempts_per_scene: float
+
+    def half_width(self, seeds: int, scenes: float, attempts: float) -> float:
+        """The predicted half width of the method's interval (t on seeds - 1 df) for `seeds`
+        trainings, `scenes` scenes a seed and `attempts` attempts a scene."""
+        var = self.seed / seeds + self.scene / (seeds * scenes) + self.attempt / (seeds * scenes * attempts)
+        return _t(seeds - 1) * float(np.sqrt(var))
+
+
+def components(strata: list[Attempts]) -> Components:
+    """Nested-ANOVA moment estimates of the GSR's variance components: the attempts' pooled
+    within-scene variance; the scenes' from the between-scene mean square less it, over the
+    scenes' effective size; the seeds' from the seeds' rates' variance less what their own scenes
+    and attempts give it. Needs 2 seeds or more (else the seeds' component is NaN)."""
+    ys = [np.asarray(s.g, float) for s in strata]
+    labels = [np.arange(len(s)) if s.scene is None else np.asarray(s.scene) for s in strata]
+    within = between = n_total = n_scenes = n_eff = 0.0
+    sizes = []
+    for y, lab in zip(ys, labels):
+        _, cluster, n = np.unique(lab, return_inverse=True, return_counts=True)
+        means = np.bincount(cluster, weights=y) / n
+        within += ((y - means[cluster]) ** 2).sum()
+        between += (n * (means - y.mean()) ** 2).sum()
+        n_total, n_scenes, n_eff = n_total + len(y), n_scenes + len(n), n_eff + (n**2).sum() / len(y)
+        sizes.append(n)
+    attempt = within / (n_total - n_scenes) if n_total > n_scenes else float("nan")
+    dof = n_scenes - len(strata)
+    scene = max(0.0, (between / dof - attempt) / ((n_total - n_eff) / dof)) if dof > 0 else 0.0
+    seed = float("nan")
+    if len(strata) >= 2:
+        own = [scene * (n**2).sum() / n.sum() ** 2 + attempt / n.sum() for n in sizes]
+        seed = max(0.0, float(np.var([y.mean() for y in ys], ddof=1) - np.mean(own)))
+    per_seed = n_scenes / len(strata)
+    return Components(seed, scene, attempt, per_seed, n_total / n_scenes)
+
+
 def probability_of_improvement(x_scores, y_scores) -> float:
     """P(X > Y): over every pair of a run of X and a run of Y, the share in which X scores
     higher, ties counting one half (the Mann-Whitney U statistic over M x N; rliable's)."""
