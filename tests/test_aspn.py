@@ -18,7 +18,7 @@ def test_one_forward_pass_scores_every_angle_from_color_alone():
     assert torch.equal(logits, with_depth)  # RGB only: depth changes nothing
 
 
-def test_aspn_labels_are_binary_and_it_acts_by_argmax():
+def test_aspn_labels_are_binary_and_it_acts_by_argmax_over_the_part_cells():
     method = make_method("aspn", MethodContext(seed=2), method_spec("aspn").make_config())
     assert isinstance(method, AspnMethod) and method.dqn.config.loss == "mse"
 
@@ -27,11 +27,14 @@ def test_aspn_labels_are_binary_and_it_acts_by_argmax():
 
     assert method.label(attempt(True, 0.9)) == 1.0  # however destructive: no ADG in its feedback
     assert method.label(attempt(False, 0.0)) == 0.0
-    rng = np.random.default_rng(0)
-    obs = Observation(rng.integers(0, 255, (224, 224, 3), dtype=np.uint8), np.zeros((224, 224), np.float32))
-    q = method.affordance(obs)
-    grasp = method.act(obs)
-    assert grasp.pixel == tuple(int(v) for v in np.unravel_index(np.argmax(q), q.shape)[1:]) + (
-        int(np.unravel_index(np.argmax(q), q.shape)[0]),
-    )
+    # greedy: the best-scored (angle, cell) among the cells that show a part, set by hand here
+    depth = np.zeros((224, 224), np.float32)
+    depth[50:90, 50:90] = 0.02  # a part 20 mm high: its cells are the part cells (above 3 mm)
+    obs = Observation(np.zeros((224, 224, 3), np.uint8), depth)
+    q = np.zeros((18, 224, 224), np.float32)
+    q[4, 10, 10] = 5.0  # the best score of all, on the empty tray: never taken
+    q[7, 60, 70] = 3.0  # the best on the part
+    q[2, 61, 70] = 2.9
+    method.affordance = lambda _obs: q.copy()
+    assert method.act(obs).pixel == (60, 70, 7)
     assert REGISTRY["aspn"].inputs == "RGB" and REGISTRY["aspn"].learned

@@ -168,20 +168,35 @@ def test_fcgqcnn_depth_bins_share_the_first_layer_exactly():
 
 
 def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
-    """A candidate's training crop scores the same as the fully convolutional cell at that grasp."""
+    """A grid cell of the fully convolutional evaluation scores exactly the training crop centred
+    where its window's centre lies: cell (i, j) of angle bin a is the padded turned frame's
+    window from (4i, 4j), whose 46 pixels run from 4i - 23, so its centre is 4i - 0.5 (a crop's
+    centre lies between its pixels 22 and 23), turned back by phi_a to the heightmap."""
     method = make_method("fcgqcnn", MethodContext(seed=0), method_spec("fcgqcnn").make_config())
+    generator = torch.Generator().manual_seed(0)
+    with torch.no_grad():  # weights large enough that a pixel's shift or a wrong turn shows (an
+        for weight in method.net.parameters():  # untrained net is nearly flat: logits within 1e-3)
+            weight.copy_(torch.randn(weight.shape, generator=generator) * 2 / max(1, weight[0].numel()) ** 0.5)
     obs = scene_obs(112, 100, size=30, height=0.025)
-    a, phi = 4, math.pi * 4 / 16
     depths = depth_bins(obs.depth, 0.002)
     logits, cells, _ = method.quality(obs)
-    i, j = 20, 28  # a grid cell and the heightmap pixel it stands for
-    row, col = cells[a, i, j]
-    heights = torch.as_tensor(obs.depth)[None, None]
-    window = crop(heights, torch.tensor([float(row)]), torch.tensor([float(col)]), torch.tensor([-phi]), CROP_PX)
-    with torch.no_grad():
-        direct = method.net(window - float(depths[5])).item()
-    assert direct == pytest.approx(float(logits[a, 5, i, j]), abs=0.05 * (1 + abs(direct)))
     assert tuple(cells.shape) == (16, 56, 56, 2)  # 16 angle bins over 180 deg, stride 4 over 224 px
+    heights = torch.as_tensor(obs.depth)[None, None]
+    a, phi = 4, math.pi * 4 / 16
+    ij = [(i, j) for i in range(20, 36, 3) for j in range(17, 33, 3)]  # cells over the part and its edge
+
+    def scores(shift: float, turn: float) -> np.ndarray:
+        rows, cols = rotate_pixel(torch.tensor([4.0 * i + shift for i, _ in ij]),
+                                  torch.tensor([4.0 * j + shift for _, j in ij]), torch.tensor(phi), 224)  # fmt: skip
+        windows = crop(heights.expand(len(ij), -1, -1, -1), rows, cols, torch.full((len(ij),), turn), CROP_PX)
+        with torch.no_grad():
+            return method.net(windows - float(depths[5])).reshape(-1).numpy()
+
+    grid = np.array([logits[a, 5, i, j] for i, j in ij])
+    assert grid.std() > 1.0  # the cells differ: a match below is not a flat net's
+    assert np.abs(scores(-0.5, -phi) - grid).max() < 1e-3
+    for shift, turn in ((0.0, -phi), (-1.0, -phi), (-0.5, phi), (-0.5, 0.0), (-0.5, -phi - math.pi / 8)):
+        assert np.abs(scores(shift, turn) - grid).mean() > 0.2, (shift, turn)  # half a pixel off, or turned wrong
 
 
 def test_fcgqcnn_learns_from_labelled_candidates_only():
