@@ -175,7 +175,7 @@ class MethodSpec:
 
     @property
     def config_class(self) -> type | None:
-        return None if self.config is None else _load(self.config)
+        return None if self.config is None else load_target(self.config)
 
     def make_config(self, net: str = "lite", epsilon_decay: float | None = None, explore: str | None = None,
                     overrides: tuple = ()):  # fmt: skip
@@ -211,7 +211,7 @@ class MethodSpec:
         class that takes nothing)."""
         if not self.privileged:
             context = MethodContext(context.seed, context.workspace, context.gripper, None, context.device)
-        cls = _load(self.target)
+        cls = load_target(self.target)
         if config is not None:
             return cls(context, config)
         try:
@@ -226,12 +226,18 @@ class MethodSpec:
         return workers if self.offline_data else 1
 
 
-def _load(target: str):
-    """The object a 'module:attr' string names; a string that names none is one FaglError."""
+def load_target(target: str):
+    """The object a 'module:attr' string names; a string that names none is one FaglError that
+    says why (not of that form, no such module, no such attribute, or its import failed)."""
     module, sep, attr = target.partition(":")
     if not sep or not module or not attr or ":" in attr:
         raise FaglError(f"'{target}' is not of the form module:attr")
     try:
         return getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as exc:
-        raise FaglError(f"'{target}' cannot be loaded: {type(exc).__name__}: {exc}") from None
+    except ModuleNotFoundError as exc:
+        hint = "install its package, or put it on PYTHONPATH"
+        raise FaglError(f"'{target}': no module '{exc.name}' ({hint})") from None
+    except AttributeError:
+        raise FaglError(f"'{target}': module '{module}' has no '{attr}'") from None
+    except Exception as exc:  # noqa: BLE001 - any failure of someone else's import is theirs
+        raise FaglError(f"'{target}': importing '{module}' failed: {type(exc).__name__}: {exc}") from None

@@ -14,13 +14,12 @@ whose name is a built-in's is refused.
 
 from __future__ import annotations
 
-import importlib
 import re
 import warnings
 from dataclasses import replace
 
 from fagl_bench.errors import FaglError, PluginWarning
-from fagl_bench.methods import Cost, Method, MethodContext, MethodSpec, Variant
+from fagl_bench.methods import Cost, Method, MethodContext, MethodSpec, Variant, load_target
 
 ENTRY_POINTS = "fagl_bench.methods"
 NAME = re.compile(r"[A-Za-z0-9]+(_[A-Za-z0-9]+)*")
@@ -42,58 +41,100 @@ def _built_in(spec: MethodSpec) -> None:
     BUILT_IN.add(register(spec).name)
 
 
-_built_in(MethodSpec(
-    "random", "baselines.references:RandomMethod",
-    "uniform over object pixels and the 18 angles (the floor)", "depth", "none",
-))
-_built_in(MethodSpec(
-    "fagl", "fagl_bench.fagl:FaglMethod",
-    "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)", "RGB-D", "ADG-augmented (Eq. 9)",
-    config="fagl_bench.fagl:FaglConfig", tolerance=True, explores=True,
-    variants=(
-        Variant("inputs", "inputs", ("rgbd", "rgb")),  # RA-Net's depth encoder, or none (7.19)
-        Variant("feedback", "feedback_kind", ("adg", "binary")),  # Eq. 9, or success alone (7.19)
-        Variant("angles", "angles", ("channels", "turned")),  # 18 angle channels, or one on turned inputs
-    ),
-    study_variants=(
-        (("delta", 0.5),), (("delta", 2.0),),  # Table III
-        (("feedback", "binary"),), (("inputs", "rgb"),), (("inputs", "rgb"), ("feedback", "binary")),
-        (("angles", "turned"),),
-    ),
-    cost=Cost(0.51, 0.87),
-))
-_built_in(MethodSpec(
-    "vgl", "baselines.vgl:VglMethod",
-    "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD", "RGB-D", "binary (success)",
-    config="baselines.vgl:VglConfig", explores=True,
-    cost=Cost(1.1, 1.05, 0.16),
-))
-_built_in(MethodSpec(
-    "ain", "baselines.ain:AinMethod",
-    "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels", "RGB",
-    "binary, corrective relabelling",
-    config="baselines.ain:AinConfig", explores=True,
-    cost=Cost(1.1, 1.1, 0.2),
-))
-_built_in(MethodSpec(
-    "aspn", "baselines.aspn:AspnMethod",
-    "ASPN-style: one pass from RGB to an affordance over (position, angle)", "RGB", "binary (success)",
-    config="baselines.aspn:AspnConfig", explores=True,
-    cost=Cost(0.43, 0.71),
-))
-_built_in(MethodSpec(
-    "fcgqcnn", "baselines.fcgqcnn:FcGqcnnMethod",
-    "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4", "depth",
-    "analytic antipodal labels",
-    config="baselines.fcgqcnn:FcGqcnnConfig", offline_data=True,
-    cost=Cost(0.45, 0.5, 1.3),
-))
-_built_in(MethodSpec(
-    "oracle", "baselines.references:OracleMethod",
-    "analytic antipodal choice on the true geometry (the ceiling)", "simulator state", "none",
-    privileged=True,
-    cost=Cost(decide_s=0.09),
-))
+_built_in(
+    MethodSpec(
+        "random",
+        "baselines.references:RandomMethod",
+        "uniform over object pixels and the 18 angles (the floor)",
+        "depth",
+        "none",
+    )
+)
+_built_in(
+    MethodSpec(
+        "fagl",
+        "fagl_bench.fagl:FaglMethod",
+        "RA-Net + ADG-augmented Double DQN + restorative sampling (this paper)",
+        "RGB-D",
+        "ADG-augmented (Eq. 9)",
+        config="fagl_bench.fagl:FaglConfig",
+        tolerance=True,
+        explores=True,
+        variants=(
+            Variant("inputs", "inputs", ("rgbd", "rgb")),  # RA-Net's depth encoder, or none (7.19)
+            Variant("feedback", "feedback_kind", ("adg", "binary")),  # Eq. 9, or success alone (7.19)
+            Variant("angles", "angles", ("channels", "turned")),  # 18 angle channels, or one on turned inputs
+        ),
+        study_variants=(
+            (("delta", 0.5),),
+            (("delta", 2.0),),  # Table III
+            (("feedback", "binary"),),
+            (("inputs", "rgb"),),
+            (("inputs", "rgb"), ("feedback", "binary")),
+            (("angles", "turned"),),
+        ),
+        cost=Cost(0.51, 0.87),
+    )
+)
+_built_in(
+    MethodSpec(
+        "vgl",
+        "baselines.vgl:VglMethod",
+        "VPG grasping-only: twin dense trunks, 16 turned inputs, Huber + SGD",
+        "RGB-D",
+        "binary (success)",
+        config="baselines.vgl:VglConfig",
+        explores=True,
+        cost=Cost(1.1, 1.05, 0.16),
+    )
+)
+_built_in(
+    MethodSpec(
+        "ain",
+        "baselines.ain:AinMethod",
+        "MetaGrasp AIN: 3-class per-pixel interpreter, 16 turned images, corrective labels",
+        "RGB",
+        "binary, corrective relabelling",
+        config="baselines.ain:AinConfig",
+        explores=True,
+        cost=Cost(1.1, 1.1, 0.2),
+    )
+)
+_built_in(
+    MethodSpec(
+        "aspn",
+        "baselines.aspn:AspnMethod",
+        "ASPN-style: one pass from RGB to an affordance over (position, angle)",
+        "RGB",
+        "binary (success)",
+        config="baselines.aspn:AspnConfig",
+        explores=True,
+        cost=Cost(0.43, 0.71),
+    )
+)
+_built_in(
+    MethodSpec(
+        "fcgqcnn",
+        "baselines.fcgqcnn:FcGqcnnMethod",
+        "FC-GQ-CNN-style: depth minus grasp depth, 16 angles x 16 depths, stride 4",
+        "depth",
+        "analytic antipodal labels",
+        config="baselines.fcgqcnn:FcGqcnnConfig",
+        offline_data=True,
+        cost=Cost(0.45, 0.5, 1.3),
+    )
+)
+_built_in(
+    MethodSpec(
+        "oracle",
+        "baselines.references:OracleMethod",
+        "analytic antipodal choice on the true geometry (the ceiling)",
+        "simulator state",
+        "none",
+        privileged=True,
+        cost=Cost(decide_s=0.09),
+    )
+)
 
 
 def methods() -> dict[str, MethodSpec]:
@@ -173,16 +214,10 @@ def _read_plugins() -> None:
 
 
 def _from_target(target: str) -> MethodSpec:
-    module, _, attr = target.partition(":")
     try:
-        spec = getattr(importlib.import_module(module), attr)
-    except ModuleNotFoundError as exc:
-        hint = "install its package, or put it on PYTHONPATH"
-        raise FaglError(f"--method {target}: no module '{exc.name}' ({hint})") from None
-    except AttributeError:
-        raise FaglError(f"--method {target}: module '{module}' has no '{attr}'") from None
-    except Exception as exc:  # noqa: BLE001
-        raise FaglError(f"--method {target}: importing '{module}' failed: {type(exc).__name__}: {exc}") from None
+        spec = load_target(target)
+    except FaglError as exc:
+        raise FaglError(f"--method {exc}") from None
     problem = _refusal(spec, target)
     if problem is not None:
         raise FaglError(f"--method {target}: {problem}")
