@@ -240,38 +240,9 @@ def urdf_kind(file: Path, set_name: str, name: str, fit_longest_m: float | None 
     after the URDF's own scale, so that its longest side is that long: meshes, collision shapes
     and joint frames by PyBullet's globalScaling, mass by s^3 and inertia by s^5.
     """
-    from fagl_bench.sim.bullet import _quiet, connect, p
-
     urdf = _centred_urdf(file)
-    client = connect()
-    try:
-        try:
-            with _quiet():  # PyBullet prints what it cannot find or parse on standard output
-                body = client.loadURDF(str(urdf))
-        except p.error:
-            raise UnusableObject("is not a loadable URDF") from None
-        shapes = client.getCollisionShapeData(body, -1)
-        lo, hi = client.getAABB(body)
-        pos, _ = client.getBasePositionAndOrientation(body)
-        links = [client.getDynamicsInfo(body, link) for link in range(-1, client.getNumJoints(body))]
-        dynamics = tuple((float(info[0]), tuple(float(v) for v in info[2])) for info in links)
-    finally:
-        client.disconnect()
-    if not shapes:
-        raise UnusableObject("has no collision geometry")
-    measured = [_shape_points(s) for s in shapes]
-    points = np.zeros((0, 3))
-    if all(m is not None for m in measured):
-        lo_rel = tuple(float(v) for v in np.min([pts.min(axis=0) - r for pts, r in measured], axis=0))
-        hi_rel = tuple(float(v) for v in np.max([pts.max(axis=0) + r for pts, r in measured], axis=0))
-        # the shapes' points, a sphere's grown along each axis: what tight world bounds turn
-        axes = np.vstack([np.eye(3), -np.eye(3)])
-        points = np.vstack([(pts[:, None] + r * axes[None]).reshape(-1, 3) if r else pts for pts, r in measured])
-    else:
-        lo_rel = tuple(float(a - b) for a, b in zip(lo, pos))
-        hi_rel = tuple(float(a - b) for a, b in zip(hi, pos))
-    if not np.isfinite([*lo_rel, *hi_rel]).all():
-        raise UnusableObject("has collision geometry of no finite size")
+    shapes, loose, dynamics = _probe(urdf)
+    lo_rel, hi_rel, points = _bounds(shapes, loose)
     scale = fit_longest_m / float(np.max(np.subtract(hi_rel, lo_rel))) if fit_longest_m else 1.0
     lo_rel, hi_rel = tuple(v * scale for v in lo_rel), tuple(v * scale for v in hi_rel)
     volume = float(np.prod(np.subtract(hi_rel, lo_rel)))  # an AABB bound: URDFs do not expose their volume
@@ -292,3 +263,42 @@ def urdf_kind(file: Path, set_name: str, name: str, fit_longest_m: float | None 
         link_dynamics=dynamics if scale != 1.0 else (),
         shape_points=tuple(tuple(float(v) * scale for v in point) for point in np.unique(points, axis=0)),
     )
+
+
+def _probe(urdf: Path) -> tuple[list, tuple[tuple, tuple], tuple]:
+    """Load the URDF once into a scratch client: its base link's collision shapes, PyBullet's AABB
+    relative to the base (a few millimetres loose) and each link's (mass, inertia diagonal)."""
+    from fagl_bench.sim.bullet import _quiet, connect, p
+
+    client = connect()
+    try:
+        try:
+            with _quiet():  # PyBullet prints what it cannot find or parse on standard output
+                body = client.loadURDF(str(urdf))
+        except p.error:
+            raise UnusableObject("is not a loadable URDF") from None
+        shapes = client.getCollisionShapeData(body, -1)
+        lo, hi = client.getAABB(body)
+        pos, _ = client.getBasePositionAndOrientation(body)
+        links = [client.getDynamicsInfo(body, link) for link in range(-1, client.getNumJoints(body))]
+        dynamics = tuple((float(info[0]), tuple(float(v) for v in info[2])) for info in links)
+    finally:
+        client.disconnect()
+    if not shapes:
+        raise UnusableObject("has no collision geometry")
+    loose = tuple(float(a - b) for a, b in zip(lo, pos)), tuple(float(a - b) for a, b in zip(hi, pos))
+    return shapes, loose, dynamics
+
+
+def _bounds(shapes: list, loose: tuple[tuple, tuple]) -> tuple[tuple, tuple, np.ndarray]:
+    """The base's bounds from its shapes' own dimensions and meshes, and the points tight world
+    bounds turn (a sphere's grown along each axis); PyBullet's loose AABB where a shape has no
+    file to read (and then no points)."""
+    measured = [_shape_points(s) for s in shapes]
+    if not all(m is not None for m in measured):
+        return loose[0], loose[1], np.zeros((0, 3))
+    lo_rel = tuple(float(v) for v in np.min([pts.min(axis=0) - r for pts, r in measured], axis=0))
+    hi_rel = tuple(float(v) for v in np.max([pts.max(axis=0) + r for pts, r in measured], axis=0))
+    axes = np.vstack([np.eye(3), -np.eye(3)])
+    points = np.vstack([(pts[:, None] + r * axes[None]).reshape(-1, 3) if r else pts for pts, r in measured])
+    return lo_rel, hi_rel, points
