@@ -72,7 +72,9 @@ def test_fitted_blobs_build_every_scenario_and_the_oracle_grasps_them(blobs, tmp
     args = ["run", "--method", "oracle", "--objects", str(blobs), "--fit-gripper", "--scenario", scenario]
     result = CliRunner().invoke(app, [*args, "--attempts", "3", "--results", str(tmp_path / "results")])
     assert result.exit_code == 0, result.output
-    assert "3 attempts" in result.output and "GSR 0.00" not in result.output
+    # the oracle reads the true geometry: every fitted blob (80 mm at its longest) is a part an
+    # 85 mm jaw closes on, so each of its 3 grasps lifts one (1.00); unfitted, 012 and 019 cannot be
+    assert "3 attempts" in result.output and "GSR 1.00" in result.output, result.output
 
 
 def test_a_blob_set_at_its_own_scale_is_refused_in_one_line_by_run(blobs, tmp_path):
