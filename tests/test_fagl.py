@@ -10,7 +10,7 @@ from fagl_bench.cli import app
 from fagl_bench.fagl import FaglConfig, FaglMethod
 from fagl_bench.learning.checkpoint import load_checkpoint
 from fagl_bench.learning.dqn import DQNConfig
-from fagl_bench.methods import MethodContext
+from fagl_bench.methods import MethodContext, MethodSpec
 from fagl_bench.protocol.checkpoints import checkpoint_dir, final_checkpoint
 from fagl_bench.protocol.runs import TrainConfig
 from fagl_bench.protocol.train import load_trained, train
@@ -170,14 +170,30 @@ def test_latency_times_the_decision():
     assert result.calls == 50 and 19.5 <= result.median_ms <= result.p90_ms < 60
 
 
+class Sleeps20ms:
+    """A method whose every decision takes 20 ms: the latency command's known answer."""
+
+    def act(self, obs, explore=False):
+        import time
+
+        time.sleep(0.02)
+        return MethodContext().grasp_at(obs, 100, 100, 0)
+
+
+SLEEPS_20MS = MethodSpec("sleeps20ms", "tests.test_fagl:Sleeps20ms", "sleeps 20 ms a decision", "depth", "none")
+
+
 def test_latency_command():
     import re
 
+    line = r"median ([\d.]+) ms, p90 ([\d.]+) ms per decision over (\d+) calls, (\d+) threads"
+    result = CliRunner().invoke(app, ["latency", "--method", "tests.test_fagl:SLEEPS_20MS", "--calls", "50"])
+    assert result.exit_code == 0, result.output
+    median, p90, calls, threads = re.search(line, result.output).groups()
+    assert 19.5 <= float(median) <= float(p90) < 60 and int(calls) == 50  # a sleep of 20 ms, and no more than 40 on top
     result = CliRunner().invoke(app, ["latency", "--method", "fagl", "--calls", "50"])
     assert result.exit_code == 0, result.output
-    line = r"median ([\d.]+) ms, p90 ([\d.]+) ms per decision over (\d+) calls, (\d+) threads"
-    median, p90, calls, threads = re.search(line, result.output).groups()
-    assert 0 < float(median) <= float(p90) and int(calls) == 50 and int(threads) == torch.get_num_threads()
+    assert re.search(line, result.output).group(4) == str(torch.get_num_threads())
     assert_one_line_error(CliRunner().invoke(app, ["latency", "--calls", "10"]), "at least 50")
 
 
