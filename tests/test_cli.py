@@ -72,5 +72,9 @@ def test_a_file_that_is_not_a_mesh(tmp_path):
 
 
 def test_version():
+    import tomllib
+    from pathlib import Path
+
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]
     result = invoke("--version")
-    assert result.exit_code == 0 and result.output.startswith("fagl-bench ")
+    assert result.exit_code == 0 and result.output == f"fagl-bench {project['version']}\n"  # the package's own

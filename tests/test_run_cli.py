@@ -107,6 +107,11 @@ def test_table_of_an_empty_store(tmp_path):
     assert_one_line_error(invoke("table", "--results", tmp_path / "none"), "holds no fagl-bench results")
 
 
-def test_methods_lists_the_references():
+def test_methods_lists_every_built_in_method_with_its_inputs_and_whether_it_learns():
     result = invoke("methods")
-    assert result.exit_code == 0 and "random" in result.output and "oracle" in result.output
+    assert result.exit_code == 0, result.output
+    rows = {cells[0]: cells[1:4] for line in result.output.splitlines()
+            if len(cells := [c.strip() for c in line.strip("│").split("│")]) > 4 and cells[0]}  # fmt: skip
+    assert rows["random"] == ["depth", "none", "no"] and rows["oracle"] == ["simulator state", "none", "no"]
+    assert rows["fagl"] == ["RGB-D", "ADG-augmented (Eq. 9)", "yes"] and rows["aspn"][0] == rows["ain"][0] == "RGB"
+    assert rows["fcgqcnn"][::2] == ["depth", "yes"] and rows["vgl"] == ["RGB-D", "binary (success)", "yes"]
