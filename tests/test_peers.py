@@ -233,6 +233,11 @@ def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, 
     assert len(result.log) == 3 and set(result.log["stage"]) == {"blocks"}
     method = load_trained(tmp_path, config)
     assert method.grasps_seen == 3
+    # the reload restores the trained weights: a method built with the same seed holds the
+    # initial ones, and 3 grasps' updates moved them
+    trained, initial = method.weights(), config.build().weights()
+    assert trained.keys() == initial.keys()
+    assert any(not torch.equal(trained[k], initial[k]) for k in trained if trained[k].is_floating_point())
     grasp = method.act(scene_obs())
     assert grasp.pixel is not None and 0 <= grasp.pixel[0] < 224
 
