@@ -69,7 +69,7 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
                 values = reference.get((key(method), s))
                 cells += [format_cell(values, m) if m in ("GSR", "AADG", "F") else "" for m, _ in columns]
             out.add_row(f"[dim]  paper {key(method)}[/]", *[f"[dim]{c}[/]" for c in cells])
-    wide(170).print(out)
+    wide(190).print(out)
     ns = sorted({int(v["n"]) for v in summary.cells.values()})
     seeds = sorted({int(v["seeds"]) for v in summary.cells.values()})
     console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
