@@ -114,11 +114,16 @@ def table(
     alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
-    by: Annotated[Optional[str], typer.Option(help="'outcome': attempts by outcome; 'camera': what camera noise costs.")] = None,  # noqa: UP045, E501
+    by: Annotated[
+        Optional[str],
+        typer.Option(
+            help="'outcome': attempts by outcome; 'camera': what camera noise costs; 'reproduction': the paper's Tables I-II cell by cell, inside our intervals or not."
+        ),
+    ] = None,  # noqa: UP045, E501
     versus: opt.VersusOption = None,
     against: opt.AgainstOption = None,
 ) -> None:
-    """Print GSR, AADG, F (95 % bootstrap intervals), AADG|g=1 and the true disturbance per method and scenario."""
+    """Print GSR, AADG, F (95 % intervals), AADG|g=1 and the true disturbance per method and scenario."""
     from fagl_bench.render import print_damaged, print_outcomes, print_versus, summary_table
     from fagl_bench.report import robustness, tables
     from fagl_bench.report.against import rows_against
@@ -140,6 +145,11 @@ def table(
     elif by == "camera":
         text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
+    elif by == "reproduction":  # both object sets: the paper's Tables I and II
+        from fagl_bench.report import reproduction
+
+        cells = reproduction.reproduction(rows)
+        typer.echo(cells.to_csv(index=False) if fmt == "csv" else reproduction.to_markdown(cells), nl=fmt != "csv")
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

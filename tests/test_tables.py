@@ -173,3 +173,33 @@ def test_a_label_whose_learned_runs_computed_in_two_precisions_is_noted_on_stder
         "(docs/design.md 7.22); FAGL_BENCH_BF16 keeps a study in one precision"
     ]
     assert "note:" not in result.stdout  # the CSV stays clean
+
+
+def test_the_reproduction_table_sets_the_papers_cells_inside_or_outside_our_intervals():
+    import numpy as np
+
+    from fagl_bench.report.reproduction import reproduction
+
+    def seed_rows(label, method, seed, successes, scenario="cluttered"):
+        g = np.arange(30) < successes
+        return pd.DataFrame({
+            "label": label, "method": method, "objects": "seen", "scenario": scenario, "seed": seed,
+            "scene_seed": 1000000 + 10000 * seed + np.arange(30) // 15, "g": g, "adg": np.where(g, 0.5, 0.0),
+            "deg_hw": np.where(g, 0.1, np.nan), "deg_norm": "local-tol", "success_rule": "paper",
+        })  # fmt: skip
+
+    fagl = [seed_rows("fagl-lite-paper-d1-paper", "fagl", k, n) for k, n in enumerate((20, 10, 15))]
+    others = [seed_rows("oracle", "oracle", 0, 30), seed_rows("fagl-lite-paper-d0.5-paper", "fagl", 0, 30)]
+    table = reproduction(pd.concat([*fagl, *others], ignore_index=True))
+    assert len(table) == 1  # the reference and the Table III delta are not in the paper's Tables I-II
+    r = table.iloc[0]
+    assert (r["seeds"], r["scenes"], r["n"], r["rule"]) == (3, 6, 90, "paper")
+    t2 = 4.302653  # Student's t(0.975) on 2 df: 3 seeds
+    # GSR: seeds 2/3, 1/3, 1/2, sd 1/6; the paper's 0.82 (FAGL, seen clutter) lies inside
+    assert (r["GSR"], r["GSR_lo"], r["GSR_hi"]) == pytest.approx((0.5, 0.5 - t2 / 6 / 3**0.5, 0.5 + t2 / 6 / 3**0.5))
+    assert r["paper GSR"] == 0.82 and r["GSR inside"]
+    # AADG at ADG 0.5 a success: seeds 1/3, 1/6, 1/4, sd 1/12; the paper's 0.56 lies above
+    assert (r["AADG"], r["AADG_hi"]) == pytest.approx((0.25, 0.25 + t2 / 12 / 3**0.5)) and not r["AADG inside"]
+    # Eq. 1 literally: ADG 1 - 0.1 a success, seeds 0.6, 0.3, 0.45, sd 0.15; 0.56 inside
+    assert (r["AADG (Eq. 1)"], r["AADG (Eq. 1)_lo"]) == pytest.approx((0.45, 0.45 - t2 * 0.15 / 3**0.5))
+    assert r["AADG (Eq. 1) inside"]
