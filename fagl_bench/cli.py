@@ -62,6 +62,7 @@ def run(
     save_captures: opt.SaveCapturesOption = False,
     camera_noise: opt.CameraNoiseOption = "none",
     train_noise: opt.TrainNoiseOption = "none",
+    train_success: opt.TrainSuccessOption = "",
     retrain: opt.RetrainOption = False,
 ) -> None:
     """Evaluate a method with the restorative protocol and store one row per attempt.
@@ -74,7 +75,7 @@ def run(
 
     fields = door.overrides(sets, delta=delta)
     options = dict(deg_norm=deg_norm, fit_gripper=fit_gripper, profile=profile, net=net, explore=explore)
-    options.update(success=success, camera_noise=camera_noise, train_noise=train_noise)
+    options.update(success=success, camera_noise=camera_noise, train_noise=train_noise, train_success=train_success)
     for config in door.evaluations(method, scenario, objects, attempts, seed, seeds, fields, **options):
         _run(config, results, Execution(workers, ray, device, wait, force, save_captures, retrain))
 
@@ -114,12 +115,7 @@ def table(
     alpha: Annotated[float, typer.Option(help="Weight of GSR in F (Eq. 12).")] = 0.5,
     seeds: Annotated[Optional[int], typer.Option(help="Use seeds 0..K-1 only (default: all stored).")] = None,  # noqa: UP045
     paper: Annotated[bool, typer.Option(help="Print the paper's values beside ours.")] = False,
-    by: Annotated[
-        Optional[str],
-        typer.Option(
-            help="'outcome': attempts by outcome; 'camera': what camera noise costs; 'reproduction': the paper's Tables I-II cell by cell, inside our intervals or not."
-        ),
-    ] = None,  # noqa: UP045, E501
+    by: opt.ByOption = None,
     versus: opt.VersusOption = None,
     against: opt.AgainstOption = None,
 ) -> None:

@@ -131,6 +131,21 @@ NOISE_HELP = "none, norm, trans, dex or kinect (docs/design.md 7.25)"
 CameraNoiseOption = Annotated[
     str, typer.Option("--camera-noise", help=f"Depth noise of the camera the frames come from: {NOISE_HELP}.")
 ]
+ByOption = Annotated[
+    Optional[str],  # noqa: UP045 - typer reads Optional, not X | None, on Python 3.11
+    typer.Option(
+        help="'outcome': attempts by outcome; 'camera': what camera noise costs; 'reproduction': "
+        "the paper's Tables I-II cell by cell, inside our intervals or not."
+    ),
+]
+TrainSuccessOption = Annotated[
+    str,
+    typer.Option(
+        "--train-success",
+        help="Learned methods: the success rule the evaluated network trained under, when it is not the "
+        "evaluation's (--success): a published strict network scored under the paper's rule.",
+    ),
+]
 TrainNoiseOption = Annotated[
     str, typer.Option("--train-noise", help=f"Learned methods: the camera noise they trained through: {NOISE_HELP}.")
 ]

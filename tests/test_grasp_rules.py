@@ -143,6 +143,9 @@ def clear_gap(seeds: int) -> pd.DataFrame:
 
 def test_a_clear_gap_at_two_seeds_is_not_a_finding():
     two = compare(clear_gap(2), "fagl").iloc[0]
-    assert two["GSR"] == 1.0 and two["GSR_lo"] == 1.0  # the interval excludes 0 by far
+    # the interval excludes 0 by far: each side's 20 attempts with Agresti-Coull's pseudo-attempts
+    # (22/24 and 2/24), both variances added, normal quantile (no spread between the seeds)
+    half = 1.959964 * (2 * (22 / 24) * (2 / 24) / 24) ** 0.5
+    assert two["GSR"] == 1.0 and two["GSR_lo"] == pytest.approx(1.0 - half) and two["GSR_hi"] == 1.0
     assert two["GSR verdict"] == "better? (2 seeds)" and two["seeds"] == "2/2"
     assert compare(clear_gap(3), "fagl").iloc[0]["GSR verdict"] == "better"

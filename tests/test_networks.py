@@ -110,8 +110,9 @@ def _with_grasps(config: EvalConfig, train_config: TrainConfig) -> EvalConfig:
 
     c, sets = config, dict(train_config.overrides)
     return Evaluating(
-        c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise, overrides=sets
-    )
+        c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise, overrides=sets,
+        success=c.success, train_success=c.train_success,
+    )  # fmt: skip
 
 
 def test_a_card_holds_the_run_its_training_and_the_seal(studies):
@@ -252,6 +253,21 @@ def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
     network = json.loads((result.folder / "manifest.json").read_text())["network"]
     assert network["source"] == "published" and network["run_id"] == train_config.run_id  # the clean training
     assert network["conditions_differ"] == {"camera_noise": {"trained": "none", "evaluated": "kinect"}}
+
+
+
+def test_a_strict_network_scored_under_the_papers_rule_is_a_run_of_its_own_that_says_so(studies, tmp_path):
+    train_config = TRAININGS["fagl"]  # published, trained under the strict rule
+    config = EvalConfig("fagl", "single", attempts=1, profile="smoke", success="paper", train_success="strict")
+    assert config.train_config().success == "strict" and config.label == "fagl-lite-smoke-d1^paper"
+    config = _with_grasps(config, train_config)
+    result = run_benchmark(config, tmp_path)
+    network = json.loads((result.folder / "manifest.json").read_text())["network"]
+    assert network["source"] == "published" and network["run_id"] == train_config.run_id
+    assert network["conditions_differ"] == {"success": {"trained": "strict", "evaluated": "paper"}}
+    rows = pd.read_parquet(result.folder / "attempts.parquet")
+    assert set(rows["success_rule"]) == {"paper"} and set(rows["label"]) == {config.label}
+    assert not (tmp_path / "checkpoints").exists()  # nothing trained
 
 
 # --- the committed studies' networks ---------------------------------------------------------

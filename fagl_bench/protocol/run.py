@@ -92,7 +92,7 @@ def published_for(config: EvalConfig, results: Path, retrain: bool = False, forc
 def trained_by(config: EvalConfig, network) -> dict:
     """What a learned run's manifest says of the networks it evaluated: its own checkpoint, or a
     published network (study, file, SHA-256); and, when the evaluation's conditions are not the
-    training's (another camera, parts of the user's), which differ."""
+    training's (another camera or success rule, parts of the user's), which differ."""
     if not config.learned:
         return {}
     if network is None:
@@ -103,6 +103,8 @@ def trained_by(config: EvalConfig, network) -> dict:
     differ = {}
     if config.camera_noise != config.train_noise:
         differ["camera_noise"] = {"trained": config.train_noise, "evaluated": config.camera_noise}
+    if config.success != config.trained_success:
+        differ["success"] = {"trained": config.trained_success, "evaluated": config.success}
     if config.objects not in ("seen", "unseen"):  # trained on blocks, then the seen workpieces
         differ["objects"] = {"trained": "blocks, seen", "evaluated": config.objects}
     return {"network": record | ({"conditions_differ": differ} if differ else {})}

@@ -5,7 +5,7 @@ validated once there; everything below reads them and never builds one by name a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -200,6 +200,7 @@ class EvalConfig(MethodRun):
     success: str = "strict"  # the success rule of the rows, and of the training they evaluate
     camera_noise: str = "none"  # the depth noise of the camera the rows are measured through
     train_noise: str = "none"  # learned methods: the camera noise of the training evaluated
+    train_success: str = ""  # learned methods: the success rule of the training evaluated ('': `success`)
     spec: MethodSpec | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -219,6 +220,10 @@ class EvalConfig(MethodRun):
         check_noise(self.train_noise)
         if self.train_noise != "none" and not self.learned:
             raise FaglError(f"'{self.method}' does not learn: --train-noise names a learned method's training")
+        if self.train_success:
+            check_success(self.train_success)
+            if not self.learned:
+                raise FaglError(f"'{self.method}' does not learn: --train-success names a learned method's training")
         self.check_method()
 
     @property
@@ -226,10 +231,19 @@ class EvalConfig(MethodRun):
         return self.train_noise
 
     @property
+    def trained_success(self) -> str:
+        """The success rule that labelled the evaluated training's samples."""
+        return self.train_success or self.success
+
+    @property
     def label(self) -> str:
-        """The method as tables name it, and `@` the camera noise of the evaluation (if any)."""
+        """The method as tables name it (its training's label), `^` the evaluation's success rule
+        when the training had another, and `@` the camera noise of the evaluation (if any)."""
         camera = "" if self.camera_noise == "none" else f"@{self.camera_noise}"
-        return f"{super().label}{camera}"
+        if self.trained_success == self.success:
+            return f"{super().label}{camera}"
+        trained = MethodRun.label.fget(replace(self, success=self.trained_success, train_success=""))
+        return f"{trained}^{self.success}{camera}"
 
     @property
     def run_id(self) -> str:
@@ -245,5 +259,5 @@ class EvalConfig(MethodRun):
         c = self
         return TrainConfig(
             c.method, c.profile, net=c.net, seed=c.seed, explore=c.explore, overrides=c.overrides,
-            success=c.success, camera_noise=c.train_noise, spec=c.spec,
+            success=c.trained_success, camera_noise=c.train_noise, spec=c.spec,
         )  # fmt: skip
