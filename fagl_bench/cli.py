@@ -69,8 +69,7 @@ def run(
 
     A learned method is evaluated from its checkpoint for (net, profile, explore, fields set, seed),
     else the published network of that run (`fagl-bench networks`), else trained first. An
-    interrupted run resumes after the last scene it finished.
-    """
+    interrupted run resumes after the last scene it finished."""
     from fagl_bench import door
 
     fields = door.overrides(sets, delta=delta)
@@ -120,7 +119,7 @@ def table(
     against: opt.AgainstOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % intervals), AADG|g=1 and the true disturbance per method and scenario."""
-    from fagl_bench.render import print_damaged, print_outcomes, print_versus, summary_table
+    from fagl_bench.render import print_damaged, print_outcomes, print_reproduction, print_versus, summary_table
     from fagl_bench.report import robustness, tables
     from fagl_bench.report.against import rows_against
     from fagl_bench.report.labels import paper_label
@@ -142,10 +141,7 @@ def table(
         text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
     elif by == "reproduction":  # both object sets: the paper's Tables I and II
-        from fagl_bench.report import reproduction
-
-        cells = reproduction.reproduction(rows)
-        typer.echo(cells.to_csv(index=False) if fmt == "csv" else reproduction.to_markdown(cells), nl=fmt != "csv")
+        print_reproduction(rows, fmt)
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

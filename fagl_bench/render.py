@@ -75,6 +75,15 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
 
 
+def print_reproduction(rows, fmt: str) -> None:
+    """`table --by reproduction`: the paper's Tables I-II cell by cell beside ours (Markdown or CSV)."""
+    from fagl_bench.report import reproduction
+
+    cells = reproduction.reproduction(rows)
+    csv = fmt == "csv"
+    print(cells.to_csv(index=False) if csv else reproduction.to_markdown(cells), end="" if csv else "\n")
+
+
 def print_versus(table, fmt: str) -> None:
     """`table --versus`: the reference minus each peer, per metric, with the verdict."""
     from fagl_bench.report.versus import METRICS, format_difference, to_markdown
@@ -83,7 +92,7 @@ def print_versus(table, fmt: str) -> None:
         print(table.to_csv(index=False) if fmt == "csv" else to_markdown(table), end="\n" if fmt != "csv" else "")
         return
     reference = table["reference"].iloc[0] if len(table) else "?"
-    title = f"{reference} minus each peer: difference [95 % stratified interval] (P(better)) verdict"
+    title = f"{reference} minus each peer: difference [95 % interval] (P(better)) verdict"
     out = Table(title=title, box=box.SIMPLE_HEAD)
     for column in ("peer", "scenario", "seeds", *METRICS):
         out.add_column(column, no_wrap=True)

@@ -232,17 +232,15 @@ def _shape_points(shape) -> tuple[np.ndarray, float] | None:
 
 
 def urdf_kind(file: Path, set_name: str, name: str, fit_longest_m: float | None = None) -> ObjectKind:
-    """Measure a user URDF by loading it once into a scratch physics client.
-
-    The bounds are those of its base link's collision shapes, from their own dimensions and mesh
-    files (the URDF's own scale included); PyBullet's AABB, used only where a shape has no file to
-    read, is a few millimetres loose. With `fit_longest_m` (--fit-gripper) the kind is scaled,
-    after the URDF's own scale, so that its longest side is that long: meshes, collision shapes
-    and joint frames by PyBullet's globalScaling, mass by s^3 and inertia by s^5.
-    """
+    """Measure a user URDF, loaded once (`_probe`), by its base's collision shapes (`_bounds`, the
+    URDF's own scale included). With `fit_longest_m` (--fit-gripper) the kind is scaled, after that,
+    so its longest side is that long: meshes, collision shapes and joint frames by PyBullet's
+    globalScaling, mass by s^3 and inertia by s^5."""
     urdf = _centred_urdf(file)
     shapes, loose, dynamics = _probe(urdf)
     lo_rel, hi_rel, points = _bounds(shapes, loose)
+    if not np.isfinite([*lo_rel, *hi_rel]).all():
+        raise UnusableObject("has collision geometry of no finite size")
     scale = fit_longest_m / float(np.max(np.subtract(hi_rel, lo_rel))) if fit_longest_m else 1.0
     lo_rel, hi_rel = tuple(v * scale for v in lo_rel), tuple(v * scale for v in hi_rel)
     volume = float(np.prod(np.subtract(hi_rel, lo_rel)))  # an AABB bound: URDFs do not expose their volume
@@ -266,8 +264,7 @@ def urdf_kind(file: Path, set_name: str, name: str, fit_longest_m: float | None 
 
 
 def _probe(urdf: Path) -> tuple[list, tuple[tuple, tuple], tuple]:
-    """Load the URDF once into a scratch client: its base link's collision shapes, PyBullet's AABB
-    relative to the base (a few millimetres loose) and each link's (mass, inertia diagonal)."""
+    """Its base's collision shapes, PyBullet's (loose) AABB about it, each link's (mass, inertia)."""
     from fagl_bench.sim.bullet import _quiet, connect, p
 
     client = connect()
@@ -286,16 +283,15 @@ def _probe(urdf: Path) -> tuple[list, tuple[tuple, tuple], tuple]:
         client.disconnect()
     if not shapes:
         raise UnusableObject("has no collision geometry")
-    loose = tuple(float(a - b) for a, b in zip(lo, pos)), tuple(float(a - b) for a, b in zip(hi, pos))
+    loose = tuple(np.subtract(lo, pos).tolist()), tuple(np.subtract(hi, pos).tolist())
     return shapes, loose, dynamics
 
 
 def _bounds(shapes: list, loose: tuple[tuple, tuple]) -> tuple[tuple, tuple, np.ndarray]:
-    """The base's bounds from its shapes' own dimensions and meshes, and the points tight world
-    bounds turn (a sphere's grown along each axis); PyBullet's loose AABB where a shape has no
-    file to read (and then no points)."""
+    """The base's bounds from its shapes' dimensions and meshes, with the points tight world bounds
+    turn (a sphere's grown along each axis); the loose AABB, and no points, where a shape has no file."""
     measured = [_shape_points(s) for s in shapes]
-    if not all(m is not None for m in measured):
+    if any(m is None for m in measured):
         return loose[0], loose[1], np.zeros((0, 3))
     lo_rel = tuple(float(v) for v in np.min([pts.min(axis=0) - r for pts, r in measured], axis=0))
     hi_rel = tuple(float(v) for v in np.max([pts.max(axis=0) + r for pts, r in measured], axis=0))
