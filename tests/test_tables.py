@@ -203,3 +203,18 @@ def test_the_reproduction_table_sets_the_papers_cells_inside_or_outside_our_inte
     # Eq. 1 literally: ADG 1 - 0.1 a success, seeds 0.6, 0.3, 0.45, sd 0.15; 0.56 inside
     assert (r["AADG (Eq. 1)"], r["AADG (Eq. 1)_lo"]) == pytest.approx((0.45, 0.45 - t2 * 0.15 / 3**0.5))
     assert r["AADG (Eq. 1) inside"]
+
+
+def test_table_by_reproduction_reads_a_committed_study():
+    import io
+    from pathlib import Path
+
+    study = Path(__file__).resolve().parents[1] / "results" / "studies" / "paper-setting"
+    result = CliRunner().invoke(app, ["table", "--by", "reproduction", "--results", str(study), "--format", "csv"])
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(io.StringIO(result.output))
+    fcgqcnn = table[table["method"] == "fcgqcnn-lite-paper-d1-paper"]
+    assert len(fcgqcnn) == 6 and set(fcgqcnn["rule"]) == {"paper"}  # seen and unseen, three scenarios
+    # the paper's FC-GQ-CNN GSR, Table I then Table II (single, scattered, cluttered)
+    assert list(fcgqcnn["paper GSR"]) == [0.95, 0.88, 0.81, 0.94, 0.83, 0.75]
+    assert list(fcgqcnn["objects"]) == ["seen"] * 3 + ["unseen"] * 3
