@@ -127,7 +127,7 @@ def test_table_versus(tmp_path):
         s.write_rows(f"{label}__single__seen__seedN__union", group.to_dict("records"))
     md = runner.invoke(app, ["table", "--results", str(tmp_path), "--versus", "fagl", "--format", "markdown"])
     assert md.exit_code == 0, md.output
-    assert "| random | single | 3/3 | +0.56 [" in md.output and "(1.00) better" in md.output
+    assert "| random | single | 3/3 | 90/90 | +0.56 [" in md.output and "(1.00) better" in md.output
     wrong = runner.invoke(app, ["table", "--results", str(tmp_path), "--versus", "vgl"])
     assert_one_line_error(wrong, "no stored run of it")
 

@@ -24,7 +24,7 @@ from fagl_bench.names import SCENARIOS
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.report.labels import object_set_name
-from fagl_bench.report.stats import METRICS, difference
+from fagl_bench.report.stats import METRICS, difference, scenes
 from fagl_bench.report.tables import SummaryTable, stored_rows, summarize
 from fagl_bench.report.versus import format_difference, strata, verdict
 
@@ -118,7 +118,12 @@ def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "co
             y = strata(baseline[baseline["scenario"] == scenario])
             if not x or not y:
                 continue
-            entry = {what: name, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            entry = {
+                what: name,
+                "scenario": scenario,
+                "seeds": f"{len(x)}/{len(y)}",
+                "scenes": f"{scenes(x)}/{scenes(y)}",
+            }
             for metric in METRICS:
                 delta, lo, hi = difference(metric, x, y)
                 entry.update({metric: delta, f"{metric}_lo": lo, f"{metric}_hi": hi})

@@ -15,7 +15,7 @@ import pandas as pd
 
 from fagl_bench.names import SCENARIOS
 from fagl_bench.report.labels import method_rank, noise_of, published, table_label, without_noise
-from fagl_bench.report.stats import difference, pooled
+from fagl_bench.report.stats import difference, pooled, scenes
 from fagl_bench.report.tables import md
 from fagl_bench.report.versus import strata, verdict
 
@@ -52,7 +52,14 @@ def _compare(rows: pd.DataFrame, pairs: list[tuple[str, str]], alpha: float) -> 
                 continue
             train, camera = noise_of(label)
             entry = {"label": label, "against": other, "trained through": train or "none"}
-            entry.update({"camera": camera or "none", "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"})
+            entry.update(
+                {
+                    "camera": camera or "none",
+                    "scenario": scenario,
+                    "seeds": f"{len(x)}/{len(y)}",
+                    "scenes": f"{scenes(x)}/{scenes(y)}",
+                }
+            )
             for metric in METRICS:
                 delta, lo, hi = difference(metric, x, y, alpha)
                 entry.update({metric: pooled(metric, x, alpha), f"{metric} against": pooled(metric, y, alpha)})
@@ -86,15 +93,15 @@ def to_markdown(table: pd.DataFrame, title: str) -> str:
     """'value (against): change [interval], verdict' per metric, one line per label and scenario."""
     if table.empty:
         return f"{title}: no pair of runs to compare."
-    lines = [f"{title}", "", "| label | against | scenario | seeds | " + " | ".join(METRICS) + " |"]
-    lines.append("|---|---|---|---|" + "---|" * len(METRICS))
+    lines = [f"{title}", "", "| label | against | scenario | seeds | scenes | " + " | ".join(METRICS) + " |"]
+    lines.append("|---|---|---|---|---|" + "---|" * len(METRICS))
     for r in table.to_dict("records"):
         cells = [
             f"{r[m]:.2f} ({r[f'{m} against']:.2f}): {r[f'{m} change']:+.2f} "
             f"[{r[f'{m}_lo']:+.2f}, {r[f'{m}_hi']:+.2f}], {r[f'{m} verdict']}"
             for m in METRICS
         ]
-        head = f"| {md(r['label'])} | {md(r['against'])} | {r['scenario']} | {r['seeds']} | "
+        head = f"| {md(r['label'])} | {md(r['against'])} | {r['scenario']} | {r['seeds']} | {r['scenes']} | "
         lines.append(head + " | ".join(cells) + " |")
     return "\n".join(lines)
 

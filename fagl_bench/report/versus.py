@@ -15,7 +15,7 @@ import pandas as pd
 from fagl_bench.errors import FaglError
 from fagl_bench.names import SCENARIOS, SUBJECT
 from fagl_bench.report.labels import method_rank, noise_of, paper_label, published, table_label, without_noise
-from fagl_bench.report.stats import METRICS, difference, probability_of_improvement, seed_scores
+from fagl_bench.report.stats import METRICS, difference, probability_of_improvement, scenes, seed_scores
 from fagl_bench.report.tables import cell_strata as strata
 from fagl_bench.report.tables import md
 
@@ -57,7 +57,13 @@ def compare(rows: pd.DataFrame, reference: str = SUBJECT, objects: str = "seen",
             y = strata(rows[(rows["label"] == peer) & (rows["scenario"] == scenario)])
             if not x or not y:
                 continue
-            entry = {"reference": ours, "peer": peer, "scenario": scenario, "seeds": f"{len(x)}/{len(y)}"}
+            entry = {
+                "reference": ours,
+                "peer": peer,
+                "scenario": scenario,
+                "seeds": f"{len(x)}/{len(y)}",
+                "scenes": f"{scenes(x)}/{scenes(y)}",
+            }
             for metric in METRICS:
                 delta, lo, hi = difference(metric, x, y, alpha)
                 p = probability_of_improvement(seed_scores(metric, x, alpha), seed_scores(metric, y, alpha))
@@ -79,11 +85,11 @@ def to_markdown(table: pd.DataFrame, metrics=("GSR", "AADG", "F", "AADG|g=1")) -
     """The comparison as Markdown: 'difference [interval] (P), verdict' per metric."""
     if table.empty:
         return "(nothing to compare)"
-    header = "| peer | scenario | seeds | " + " | ".join(f"d{md(m)} [95 %] (P)" for m in metrics) + " |"
-    lines = [f"{table['reference'].iloc[0]} minus each peer", "", header, "|---|---|---|" + "---|" * len(metrics)]
+    header = "| peer | scenario | seeds | scenes | " + " | ".join(f"d{md(m)} [95 %] (P)" for m in metrics) + " |"
+    lines = [f"{table['reference'].iloc[0]} minus each peer", "", header, "|---|---|---|---|" + "---|" * len(metrics)]
     for _, r in table.iterrows():
         cells = [format_difference(r, m) for m in metrics]
-        lines.append(f"| {r['peer']} | {r['scenario']} | {r['seeds']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {r['peer']} | {r['scenario']} | {r['seeds']} | {r['scenes']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
