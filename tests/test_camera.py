@@ -69,6 +69,19 @@ def test_part_appears_where_the_workspace_mapping_predicts(world, camera, xy):
     assert abs(x - xy[0]) < 0.002 and abs(y - xy[1]) < 0.002
 
 
+def test_the_workspace_ends_at_its_bounds_and_below_a_quarter_metre(world, camera):
+    # 0.448 m square about (0, 0) at 2 mm a cell: x and y in [-0.224, 0.224]. A 9 mm cube at
+    # (0.2195, -0.2195) covers x in [0.215, 0.224] and y in [-0.224, -0.215]: columns and rows
+    # 220-223 whole (the grid's last four; 219 half). A plate at 0.3 m (above the 0.25 m the scene
+    # may reach, where the gripper and the camera are) is not the scene: away from the cube, 0
+    cube = add_box(world, [0.0045, 0.0045, 0.005], [0.2195, -0.2195, 0.005], [0.8, 0.8, 0.8, 1])
+    add_box(world, [0.02, 0.02, 0.002], [0.0, 0.0, 0.3], [0.8, 0.8, 0.8, 1])
+    maps = observe(world, camera)
+    assert (maps.body[220:224, 220:224] == cube).all()
+    np.testing.assert_allclose(maps.depth[220:224, 220:224], 0.01, atol=0.002)
+    assert np.abs(maps.depth[:218]).max() < 0.002 and np.abs(maps.depth[:, :218]).max() < 0.002
+
+
 def test_camera_sees_the_whole_workspace(camera):
     x_min, x_max, y_min, y_max = WS.bounds
     corners = np.array([[x, y, z] for x in (x_min, x_max) for y in (y_min, y_max) for z in (0.0, 0.1)])

@@ -127,12 +127,36 @@ def test_ain_targets_are_the_turned_grasp_line_and_the_background():
     assert abs(float(rows.float().mean()) - r) <= 1.5 and abs(float(cols.float().mean()) - c) <= 1.5
 
 
-def test_ain_scores_16_turned_images_as_probabilities():
+def test_ain_scores_the_grasp_line_of_each_turned_image_along_its_angle(monkeypatch):
+    # a net that calls the centre rows of whatever it is shown graspable: the scene turned by
+    # -phi closes along its columns, so turned back, channel k marks the line through the centre
+    # along world (cos phi_k, sin phi_k), i.e. image (d_row, d_col) = (-sin, cos)
     method = make_method("ain", MethodContext(seed=3), method_spec("ain").make_config())
+
+    def centre_rows(color):
+        logits = torch.zeros(color.shape[0], 3, *color.shape[-2:])
+        middle = color.shape[-2] // 2
+        logits[:, BACKGROUND] = 20.0
+        logits[:, BACKGROUND, middle - 2 : middle + 2], logits[:, GRASPABLE, middle - 2 : middle + 2] = 0.0, 20.0
+        return logits
+
+    monkeypatch.setattr(method, "_logits", centre_rows)
     q = method.affordance(scene_obs())
     assert q.shape == (16, 224, 224) and q.min() >= 0.0 and q.max() <= 1.0
-    method.record(attempt(True, (60, 150, 5)), scene_obs(), scene_obs())
-    assert np.isfinite(method.update()["loss"])
+    on, off = 0.99, 0.01  # softmax of 20 against two zeros, and of 0 against 20 and 0
+    assert q[0, 110:114, 5:219].min() > on and q[0, 100, :].max() < off  # 0 deg: along the row
+    assert q[4, 5:219, 110:114].min() > on and q[4, :, 100].max() < off  # 90 deg: along the column
+    t = 60 / math.sqrt(2)  # 45 deg: up and to the right (row 111.5 - t, col 111.5 + t), not down
+    assert q[2, round(111.5 - t), round(111.5 + t)] > on and q[2, round(111.5 + t), round(111.5 - t)] > on
+    assert q[2, round(111.5 - t), round(111.5 - t)] < off and q[2, round(111.5 + t), round(111.5 + t)] < off
+    assert q[6, round(111.5 - t), round(111.5 - t)] > on  # 135 deg: up and to the left
+
+
+def test_ain_learns_its_label_one_update_at_a_time():
+    method = make_method("ain", MethodContext(seed=3), method_spec("ain").make_config())
+    method.record(attempt(True, (60, 150, 5)), scene_obs(), scene_obs())  # one sample: every batch is it
+    losses = [method.update()["loss"] for _ in range(3)]
+    assert all(np.isfinite(losses)) and losses[0] > losses[1] > losses[2]
 
 
 # --- FC-GQ-CNN -------------------------------------------------------------------------------

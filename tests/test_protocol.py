@@ -41,13 +41,14 @@ def _into_the_corner(obs: Observation) -> Grasp:  # an empty tray corner: always
     return Grasp(-0.2, -0.2, 0.01, 0.0, pixel=(223, 0, 0))
 
 
-@pytest.mark.parametrize("limit", [PROTOCOL.max_failures_in_a_row, 3])
+@pytest.mark.parametrize("limit", [10, 3])  # 10: the protocol's own ("fails to grasp for over ten times")
 def test_a_scene_ends_after_the_failure_limit(limit):
     runner = SceneRunner(EvalConfig("random", "scattered"))
     try:
         _scene(runner)
         parts = len(runner.world.parts_in_workspace())
-        episode = Episode(runner.executor, protocol=Protocol(max_failures_in_a_row=limit))
+        protocol = Protocol() if limit == 10 else Protocol(max_failures_in_a_row=limit)
+        episode = Episode(runner.executor, protocol=protocol)
         steps = list(episode.play(_into_the_corner))
         assert len(steps) == limit and all(not s.attempt.g for s in steps)
         assert episode.given_up and not episode.cleared and len(runner.world.parts_in_workspace()) == parts
@@ -90,6 +91,9 @@ def test_the_retry_memory_blocks_what_failed_until_the_scene_changes():
     blocked = memory.blocked((224, 224))
     assert blocked[118:123, 118:123].all() and blocked.sum() == 25 and memory.is_blocked(122, 118)
     assert not memory.is_blocked(123, 120)
+    default = RetryMemory()  # 3 cells each way: a 7 x 7 square
+    default.remember(120, 120)
+    assert default.blocked((224, 224)).sum() == 49 and default.is_blocked(123, 117) and not default.is_blocked(124, 120)
     moved = color.copy()
     moved[100:140, 100:140] = 30  # the part is gone: a new scene, nothing is blocked
     memory.see(Observation(moved, np.zeros((224, 224), np.float32)))

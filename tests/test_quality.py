@@ -123,6 +123,19 @@ def test_otsu_matches_a_hand_threshold():
     assert (binarize(image) == by_hand).all()
 
 
+def test_otsu_splits_above_its_floor_where_the_histogram_says_so():
+    # three gray levels: tray 40 (40000 cells), a dim patch 90 (2000), bright parts 200 (8176).
+    # Between-class variance w0 w1 (mu1 - mu0)^2: {40} | {90, 200}: 0.797 * 0.203 * 138.4^2 = 3096;
+    # {40, 90} | {200}: 0.837 * 0.163 * 157.6^2 = 3389, the larger: Otsu's threshold is 90, above the
+    # floor of 60, so the dim patch is background (a threshold at the floor alone would keep it)
+    gray = np.full((224, 224), 40)
+    gray[:20, :100] = 90
+    gray[100 : 100 + 8176 // 112, 56:168] = 200
+    assert ((gray == 90).sum(), (gray == 200).sum()) == (2000, 8176)
+    image = np.repeat(gray[..., None], 3, axis=2).astype(np.uint8)
+    assert (binarize(image) == (gray == 200)).all()
+
+
 def test_empty_tray_with_shadows_has_no_foreground():
     mask = np.zeros((224, 224), bool)
     image = color_image(mask)
