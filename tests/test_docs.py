@@ -147,8 +147,10 @@ def test_the_readme_is_a_front_page():
 
 def test_every_relative_link_of_the_docs_reaches_a_file_and_its_heading():
     def anchors(path: Path) -> set[str]:
+        """A page's heading slugs and its explicit `<a id="...">` anchors (docs/design.md's notes)."""
         heads = [line.lstrip("#").strip() for line in path.read_text().splitlines() if line.startswith("#")]
-        return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in heads}
+        named = set(re.findall(r'<a id="([^"]+)"></a>', path.read_text()))
+        return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in heads} | named
 
     pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "results" / "README.md"]
     broken = []
