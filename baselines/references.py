@@ -64,7 +64,7 @@ class _Candidate:
 
 
 class OracleMethod(_Reference):
-    """Privileged analytic antipodal grasp choice (docs/design.md 7.14)."""
+    """Privileged analytic antipodal grasp choice (docs/design.md#references)."""
 
     name = "oracle"
     unique_angles = N_ANGLES // 2  # parallel jaws are symmetric: 0..160 deg covers them all

@@ -12,13 +12,13 @@ and VPG's replay: with every new sample, past samples of the opposite label are 
 ranked by surprise (|prediction - label|) and drawn with a power-law preference for the most
 surprising.
 
-Departures (docs/design.md 7.5, 7.10): no ImageNet-pretrained trunks exist offline, so the trunks
-start from scratch and the learning rate is 1e-3 instead of VPG's 1e-4 (which is tuned for
-pretrained features; 1e-4 was not tried at the quick budget); `lite` zooms by 1 with an output
-stride of 16 instead of zooming by 2 at stride 32 (the same output resolution at a quarter of
-the pixels); episodes are one grasp long
-(H = 1, as for FAGL), so VPG's discount never applies; the grasp height follows the suite's
-common rule for pixel grasps (`grasp_at_pixel`).
+Departures (docs/design.md#no-pretrained-weights, docs/design.md#vgl): no ImageNet-pretrained
+trunks exist offline, so the trunks start from scratch and the learning rate is 1e-3 instead of
+VPG's 1e-4 (which is tuned for pretrained features; 1e-4 was not tried at the quick budget);
+`lite` zooms by 1 with an output stride of 16 instead of zooming by 2 at stride 32 (the same
+output resolution at a quarter of the pixels); episodes are one grasp long (H = 1, as for FAGL),
+so VPG's discount never applies; the grasp height follows the suite's common rule for pixel
+grasps (`grasp_at_pixel`).
 """
 
 from __future__ import annotations

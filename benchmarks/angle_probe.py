@@ -4,7 +4,7 @@
                                      [--profile quick] [--results results]
 
 A method may carry FAGL's angle head as a third field: `fagl:0:turned` is the turned-input
-control (docs/design.md 7.19). For each trained checkpoint (method:seed, the --profile's
+control (docs/design.md#fagl-components). For each trained checkpoint (method:seed, the --profile's
 training, lite net, in --results) and each of the first fixed evaluation scenes (seen
 workpieces), the method's greedy cell is taken from its affordance, and every angle channel at
 that cell is checked with the analytic antipodal test

@@ -1,4 +1,4 @@
-"""Other DEG measurements tried on the frames a study saved (issue 23, docs/design.md 7.26): for
+"""Other DEG measurements tried on the frames a study saved (issue 23, docs/design.md#deg-under-noise): for
 every success of every run with `captures/` under RESULTS, DEG over the grasped part's footprint
 is measured again from the saved frames with each candidate (an edge tolerance of k cells, a
 flood-fill step, a median filter of the depth image before projection), then per camera-noise

@@ -1,4 +1,4 @@
-"""The grasp-space control (docs/design.md 7.20): evaluate trained checkpoints with the greedy
+"""The grasp-space control (docs/design.md#grasp-space): evaluate trained checkpoints with the greedy
 argmax over the part cells (the default since 0.5.0) and over the whole workspace, the same
 networks and scenes, and print GSR, AADG and the share of `no_contact` attempts per seed.
 

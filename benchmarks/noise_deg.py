@@ -1,4 +1,4 @@
-"""DEG under a noisy camera, validated (issue 23, docs/design.md 7.25): the references (oracle and
+"""DEG under a noisy camera, validated (issue 23, docs/design.md#deg-under-noise): the references (oracle and
 random) evaluated through every noise model on the three scenarios, then, per model and
 normalization, Spearman's rho of DEG with the simulator's truths, the label's bits, what clean
 lifts read, and the references' AADG|g=1. Resumable: stored runs are not played again.

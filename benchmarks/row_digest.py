@@ -7,7 +7,7 @@ compare, to show a refactor left behaviour unchanged.
 It drives the command line only (whose flags are stable), so it runs against any commit: put that
 commit's checkout first on PYTHONPATH. Wall-clock columns are left out; everything else must match.
 Every command runs on one torch thread (OMP_NUM_THREADS=1): a learned net's float sums depend on
-the thread count (docs/design.md 4.5), so two digests taken on different counts differ in every
+the thread count (docs/design.md#determinism), so two digests taken on different counts differ in every
 learned method's rows without any change of code.
 """
 
@@ -24,8 +24,10 @@ import pandas as pd
 
 TIME_COLUMNS = {"decide_s", "physics_s", "render_s", "total_s", "wall_s"}
 RUNS = [
-    *(["run", "--method", m, "--scenario", "scattered", "--attempts", "8"] for m in
-      ("random", "oracle", "fagl", "vgl", "ain", "aspn", "fcgqcnn")),
+    *(
+        ["run", "--method", m, "--scenario", "scattered", "--attempts", "8"]
+        for m in ("random", "oracle", "fagl", "vgl", "ain", "aspn", "fcgqcnn")
+    ),
     ["run", "--method", "random", "--scenario", "cluttered", "--attempts", "8", "--deg-norm", "hw"],
     ["run", "--method", "oracle", "--scenario", "single", "--attempts", "6", "--workers", "2"],
     ["run", "--method", "fagl", "--scenario", "single", "--attempts", "6", "--workers", "2"],

@@ -1,4 +1,4 @@
-"""Capture folders: one camera frame as files that a real robot can write too (docs/design.md 7.24).
+"""Capture folders: one camera frame as files that a real robot can write too (docs/design.md#captures).
 
 A capture folder holds
 
@@ -53,7 +53,7 @@ class Frame:
         return project_heightmaps(self.capture, self.camera, self.workspace)
 
     def median_filtered(self, size: int) -> Frame:
-        """The frame with its depth image median-filtered (the `-med` DEG, docs/design.md 7.27)."""
+        """The frame with its depth image median-filtered (the `-med` DEG, docs/design.md#median-filtered-deg)."""
         return replace(self, capture=median_filtered(self.capture, size))
 
 

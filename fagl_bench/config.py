@@ -67,7 +67,7 @@ class CameraConfig:
     ambient: float = 0.65
     diffuse: float = 0.35
     specular: float = 0.0
-    # What is rendered (docs/design.md 3.3): the window of the full image (u0, v0, u1, v1) that
+    # What is rendered (docs/design.md#camera): the window of the full image (u0, v0, u1, v1) that
     # sees the workspace and parts up to 10 cm tall on it, its columns and rows scaled so that
     # every 2 mm heightmap cell still gets at least one pixel (the far edge is the sparsest):
     # 376 x 416 pixels, 51 % of the full frame, through an off-axis projection.
@@ -99,7 +99,7 @@ class CameraConfig:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    """Fixed physics settings (docs/design.md 3.4); all of them go into each run's manifest."""
+    """Fixed physics settings (docs/design.md#physics); all of them go into each run's manifest."""
 
     time_step_s: float = 1.0 / 240.0
     solver_iterations: int = 150

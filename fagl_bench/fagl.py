@@ -29,7 +29,7 @@ from fagl_bench.norms import DEG_NORMS
 from fagl_bench.quality import ADG_STEPS, FeedbackConfig
 from fagl_bench.types import Attempt, Observation
 
-# FAGL's components (docs/design.md 7.19), as published first: RA-Net sees RGB-D, or RGB alone; its
+# FAGL's components (docs/design.md#fagl-components), as published first: RA-Net sees RGB-D, or RGB alone; its
 # samples carry Eq. 9's feedback, or binary success; RA-Net scores 18 angle channels, or one
 # channel on 18 turned inputs (a control). Each is a field of its config like any other.
 Inputs = Literal["rgbd", "rgb"]

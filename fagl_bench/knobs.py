@@ -5,7 +5,7 @@ path, `dqn.lr`), and the text is parsed by the field's type annotation (bool, in
 a `Literal` of choices, an optional, a tuple of numbers). A run's overrides are kept canonical:
 typed, sorted by field, and only those away from the default, so a value set to its default
 names the same run as no value at all. Hydra-style `key=value` checked against a typed schema,
-as CleanRL's `tyro.cli(Args)` reads its dataclass (docs/design.md 7.21).
+as CleanRL's `tyro.cli(Args)` reads its dataclass (docs/design.md#plugins-and-knobs).
 """
 
 from __future__ import annotations

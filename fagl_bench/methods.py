@@ -28,7 +28,7 @@ NETS = ("lite", "paper")  # every learned method's network: a small backbone (CP
 
 
 class Method(Protocol):
-    """What the harness calls (docs/design.md 6.5). The smallest method has `act` alone (and
+    """What the harness calls (docs/design.md#method-protocol). The smallest method has `act` alone (and
     optionally `begin_scene`): one that does not learn needs nothing else. Learned methods also
     have `record`, `update`, `save`, `load`, `epsilon`,
     `last_explored` and `label(attempt) -> float` (the feedback their samples carry, logged while

@@ -1,6 +1,6 @@
 """Benchmark metrics (Eqs. 10-12) as pure functions of per-attempt values.
 
-A failed grasp has ADG 0 in AADG (docs/design.md 7.2), so AADG <= GSR always; `aadg_success` is the
+A failed grasp has ADG 0 in AADG (docs/design.md#failed-grasp-adg), so AADG <= GSR always; `aadg_success` is the
 mean ADG over successful grasps only (the extra AADG|g=1 column).
 """
 

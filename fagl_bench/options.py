@@ -37,7 +37,8 @@ MethodOption = Annotated[
 ]
 FitOption = Annotated[bool, typer.Option("--fit-gripper", help="Scale user meshes so their longest side is 8 cm.")]
 DegNormOption = Annotated[
-    str, typer.Option(help="DEG normalization driving ADG: " + ", ".join(DEG_NORMS) + " (docs/design.md 7.18).")
+    str,
+    typer.Option(help="DEG normalization driving ADG: " + ", ".join(DEG_NORMS) + " (docs/design.md#deg-validation)."),
 ]
 ResultsOption = Annotated[Path, typer.Option("--results", help="Results folder (created if missing).")]
 NetOption = Annotated[str, typer.Option(help="Learned methods: lite (CPU default) or paper (as published).")]
@@ -127,7 +128,7 @@ SaveCapturesOption = Annotated[
         help="Write each attempt's before and after frames and grasp.json under the run (captures/<attempt>/).",
     ),
 ]
-NOISE_HELP = "none, norm, trans, dex or kinect (docs/design.md 7.25)"
+NOISE_HELP = "none, norm, trans, dex or kinect (docs/design.md#camera-noise)"
 CameraNoiseOption = Annotated[
     str, typer.Option("--camera-noise", help=f"Depth noise of the camera the frames come from: {NOISE_HELP}.")
 ]

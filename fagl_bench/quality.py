@@ -1,14 +1,14 @@
 """Grasp quality from images: DEG (Eq. 1), ADG (Eq. 2), discrete ADG (Eq. 8), feedback (Eq. 9).
 
 DEG compares Otsu binarizations of the color heightmaps before (I^-) and after (I^+) the
-restorative manipulation. Three normalizations are kept (docs/design.md 7.1): `hw` divides the
+restorative manipulation. Three normalizations are kept (docs/design.md#deg-normalization): `hw` divides the
 changed pixels by H x W as Eq. 1 does; `union` by the pixels that are foreground in either image;
 `local` by the grasped part's footprint in I^- (found from the images alone), so the value grades
 the grasp whatever else lies in the scene. Each has a `-tol` twin that counts only the changes no
-one-cell shift of an edge explains (docs/design.md 7.18), so a clean lift and put-back reads 0,
-a `-tol2` twin forgiving shifts of two cells, which a noisy camera's edges make (7.25), and
+one-cell shift of an edge explains (docs/design.md#deg-validation), so a clean lift and put-back reads 0,
+a `-tol2` twin forgiving shifts of two cells, which a noisy camera's edges make (docs/design.md#deg-under-noise), and
 `-tol2-med`, the same on heightmaps projected from 5 x 5 median-filtered depth images, the
-measure that holds under per-pixel depth noise (7.27).
+measure that holds under per-pixel depth noise (docs/design.md#median-filtered-deg).
 
 The executor only measures (an `Attempt` holds DEG under every normalization); labels are made
 here, in one place: `FeedbackConfig.label` turns an attempt into (DEG, ADG, A_hat, R) under one
@@ -32,7 +32,7 @@ OTSU_FLOOR = 60  # gray level: Otsu never splits the dark tray from its black sh
 CELL_KERNEL = np.ones((3, 3), np.uint8)  # one cell in every direction
 TWO_CELLS = np.ones((5, 5), np.uint8)  # two cells in every direction: the `-tol2` normalizations
 PART_STEP_M = 0.004  # a height step between neighbouring cells that ends a part's surface in I^-
-MEDIAN_PX = 5  # the `-med` twins' median filter of each depth image, pixels (docs/design.md 7.27)
+MEDIAN_PX = 5  # the `-med` twins' median filter of each depth image, pixels (docs/design.md#median-filtered-deg)
 
 
 def binarize(color: np.ndarray, floor: int = OTSU_FLOOR) -> np.ndarray:
@@ -51,7 +51,7 @@ def changed_pixels(before: np.ndarray, after: np.ndarray) -> tuple[int, int]:
     """Pixels whose binary value differs, and how many of them no shift of at most one cell of
     an edge in the other image explains: a pixel that turned background counts only if no
     foreground of B(I^+) lies within one cell of it, and one that turned foreground only if no
-    foreground of B(I^-) does (the boundary tolerance of docs/design.md 7.18)."""
+    foreground of B(I^-) does (the boundary tolerance of docs/design.md#deg-validation)."""
     changed, unexplained = changed_masks(before, after)
     return int(np.count_nonzero(changed)), int(np.count_nonzero(unexplained))
 
@@ -130,7 +130,7 @@ class Jaws:
 
 
 def deg_from_binary(before: np.ndarray, after: np.ndarray, footprint: int = 0) -> Deg:
-    """DEG of two binary images, as counts (Eq. 1 and the normalizations of docs/design.md 7.1)."""
+    """DEG of two binary images, as counts (Eq. 1 and the normalizations of docs/design.md#deg-normalization)."""
     changed, changed_tol = changed_pixels(before, after)
     changed_tol2 = int(np.count_nonzero(changed_masks(before, after, TWO_CELLS)[1]))
     union = int(np.count_nonzero(before | after))

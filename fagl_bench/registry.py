@@ -1,4 +1,4 @@
-"""The methods by name: the built-ins, other packages' plugins, and `module:attr` (docs/design.md 7.21).
+"""The methods by name: the built-ins, other packages' plugins, and `module:attr` (docs/design.md#plugins-and-knobs).
 
 A package adds a method without touching this one in either of two ways, as Gymnasium and the
 Python packaging guide's plugin pattern do:
@@ -60,9 +60,9 @@ _built_in(
         config="fagl_bench.fagl:FaglConfig",
         tolerance=True,
         explores=True,
-        variants=(
-            Variant("inputs", "inputs", ("rgbd", "rgb")),  # RA-Net's depth encoder, or none (7.19)
-            Variant("feedback", "feedback_kind", ("adg", "binary")),  # Eq. 9, or success alone (7.19)
+        variants=(  # its components and a control (docs/design.md#fagl-components)
+            Variant("inputs", "inputs", ("rgbd", "rgb")),  # RA-Net's depth encoder, or none
+            Variant("feedback", "feedback_kind", ("adg", "binary")),  # Eq. 9, or success alone
             Variant("angles", "angles", ("channels", "turned")),  # 18 angle channels, or one on turned inputs
         ),
         study_variants=(

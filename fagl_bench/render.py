@@ -42,7 +42,7 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     objects = object_set_name(summary.objects)
     title = (
         f"{which}: {objects} objects, DEG {'/'.join(summary.deg_norms)}, F with alpha = {summary.alpha}; "
-        "± half the 95 % interval (docs/design.md 7.31); mm: mean true displacement of the other parts; "
+        "± half the 95 % interval (docs/design.md#intervals); mm: mean true displacement of the other parts; "
         "sc: evaluation scenes"
     )
     out = Table(title=title, box=box.SIMPLE_HEAD)

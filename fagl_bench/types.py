@@ -19,7 +19,7 @@ class Observation:
 
     color: np.ndarray
     depth: np.ndarray
-    parts: np.ndarray | None = None  # the part cells as a noisy camera's executor reads them (7.29)
+    parts: np.ndarray | None = None  # the part cells a noisy camera's executor reads (docs/design.md#noisy-part-cells)
 
     def part_cells(self) -> np.ndarray:
         """(H, W) the cells that show a part: higher than PART_HEIGHT_M above the tray, or, through
@@ -43,7 +43,7 @@ class Grasp:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """How far every other part moved between O^- and O^+ (simulator truth, docs/design.md 4.4)."""
+    """How far every other part moved between O^- and O^+ (simulator truth, docs/design.md#ground-truth)."""
 
     moved_mm: tuple[float, ...] = ()
     rotated_deg: tuple[float, ...] = ()
@@ -67,7 +67,7 @@ class Disturbance:
 @dataclass(frozen=True)
 class Deg:
     """DEG P of one restorative manipulation (Eq. 1) as pixel counts, so that every normalization
-    (docs/design.md 7.1) is one division: `value(norm)` for a name of DEG_NORMS."""
+    (docs/design.md#deg-normalization) is one division: `value(norm)` for a name of DEG_NORMS."""
 
     changed: int  # pixels whose binary value differs between B(I^-) and B(I^+)
     changed_tol: int  # of those, the ones that no shift of one cell of the other image's edge explains
@@ -75,7 +75,9 @@ class Deg:
     union: int  # pixels foreground in either image
     footprint: int  # the grasped part as B(I^-) shows it: the foreground under the grasp
     changed_tol2: int = 0  # of the changed pixels, the ones no shift of up to two cells explains
-    median: Deg | None = None  # the same counts on median-filtered frames: the `-med` twins (7.27)
+    median: Deg | None = (
+        None  # the counts on median-filtered frames: the `-med` twins (docs/design.md#median-filtered-deg)
+    )
 
     def value(self, norm: str) -> float:
         """changed / H*W (`hw`, Eq. 1 literally), / the union of foregrounds (`union`), or / the

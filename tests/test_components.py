@@ -1,4 +1,5 @@
-"""FAGL's components: --set inputs=rgbd|rgb, feedback=adg|binary and the angles control (docs/design.md 7.19)."""
+"""FAGL's components: --set inputs=rgbd|rgb, feedback=adg|binary and the angles control
+(docs/design.md#fagl-components)."""
 
 import json
 import re

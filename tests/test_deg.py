@@ -1,4 +1,4 @@
-"""DEG that grades the grasp (docs/design.md 7.18) and the analytic mu_min, in the real simulator."""
+"""DEG that grades the grasp (docs/design.md#deg-validation) and the analytic mu_min, in the real simulator."""
 
 import numpy as np
 import pytest
@@ -62,7 +62,7 @@ def test_a_clean_centred_lift_and_put_back_in_a_scattered_scene_reads_near_zero(
 @pytest.mark.parametrize("model", ["norm", "trans"])
 def test_a_clean_lift_through_per_pixel_noise_reads_near_zero_only_after_the_median_filter(world, camera, model):
     # 5 mm of noise on every pixel reorders which point of a cell is highest, so the Otsu edges of
-    # the colour heightmap jitter by more than one cell: design record 7.26 measured clean lifts
+    # the colour heightmap jitter by more than one cell: docs/design.md#deg-under-noise measured clean lifts
     # under local-tol at a p90 of 0.48 (norm) and 1.0 (trans), and under local-tol2-med at most 0.03.
     # This lift reads local-tol 0.015 / 0.090, local-tol2 0.002 / 0.014, local-tol2-med 0 / 0.004:
     # the same two-cell count without the filter reads more

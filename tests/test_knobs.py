@@ -1,5 +1,5 @@
 """Every config field from the command line: `--set FIELD=VALUE`, parsed by the field's type and
-checked against the method's config dataclass (docs/design.md 7.21)."""
+checked against the method's config dataclass (docs/design.md#plugins-and-knobs)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The part cells through a noisy camera (docs/design.md 7.29): what restricts every method's
+"""The part cells through a noisy camera (docs/design.md#noisy-part-cells): what restricts every method's
 grasps must not read the tray's noise as parts."""
 
 import cv2

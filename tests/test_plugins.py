@@ -1,5 +1,5 @@
 """A method from another package: found through the entry-point group `fagl_bench.methods` or
-named `module:attr`, then listed, run, tabled and compared like a built-in (docs/design.md 7.21)."""
+named `module:attr`, then listed, run, tabled and compared like a built-in (docs/design.md#plugins-and-knobs)."""
 
 from __future__ import annotations
 
@@ -170,7 +170,13 @@ def test_a_study_takes_a_module_attr_method_first_time(tmp_path):
     finally:
         registry.REGISTRY.pop("highest", None)
     assert [s.name for s in registry.resolve_methods([])] == [
-        "random", "fagl", "vgl", "ain", "aspn", "fcgqcnn", "oracle"
+        "random",
+        "fagl",
+        "vgl",
+        "ain",
+        "aspn",
+        "fcgqcnn",
+        "oracle",
     ]  # the study's default: the built-ins, whatever plugins are installed
 
 

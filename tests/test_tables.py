@@ -37,7 +37,7 @@ def test_cells_pool_seeds_and_carry_n_interval_and_disturbance():
     assert cell["GSR"] == pytest.approx(0.5) and cell["n"] == 20 and cell["seeds"] == 2
     assert cell["AADG"] == pytest.approx(0.3) and cell["disturbance_mm"] == pytest.approx(2.0)
     assert cell["GSR_lo"] < 0.5 < cell["GSR_hi"]
-    assert cell["success_rule"] == "strict"  # rows stored before the column (7.23)
+    assert cell["success_rule"] == "strict"  # rows stored before the column (docs/design.md#success-rules)
 
 
 def test_outcome_shares_sum_to_one_and_gsr_stands_beside_them():
@@ -170,7 +170,7 @@ def test_a_label_whose_learned_runs_computed_in_two_precisions_is_noted_on_stder
     # fagl: seeds 0 and 2 in bf16, seed 1 in float32; the oracle has no net, ain one precision
     assert notes == [
         "note: fagl pools runs computed in bf16 (2 runs) and float32 (1 runs): equally valid draws "
-        "(docs/design.md 7.22); FAGL_BENCH_BF16 keeps a study in one precision"
+        "(docs/design.md#bf16-precision); FAGL_BENCH_BF16 keeps a study in one precision"
     ]
     assert "note:" not in result.stdout  # the CSV stays clean
 

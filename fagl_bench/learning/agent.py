@@ -66,13 +66,13 @@ class AffordanceAgent:
             if len(rows):  # uniform over the cells that show a part
                 k = int(self.rng.integers(len(rows)))
                 row, col = int(rows[k]), int(cols[k])
-            else:  # uniform over the workspace (docs/design.md 2.8)
+            else:  # uniform over the workspace (docs/design.md#learning)
                 row, col = int(self.rng.integers(n)), int(self.rng.integers(n))
             angle = int(self.rng.integers(self.n_angles))
         else:
             q = self.affordance(obs)
             allowed = np.ones(q.shape[1:], dtype=bool)
-            if on_parts:  # the greedy grasp lands where exploration does (docs/design.md 7.20)
+            if on_parts:  # the greedy grasp lands where exploration does (docs/design.md#grasp-space)
                 allowed = narrowed(allowed, obs.part_cells())
             # evaluation (and, if asked, greedy training grasps): do not repeat a grasp that just
             # failed on a visibly unchanged scene

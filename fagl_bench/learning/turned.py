@@ -1,4 +1,4 @@
-"""RA-Net on turned inputs: the control for FAGL's one-pass angle head (docs/design.md 7.19).
+"""RA-Net on turned inputs: the control for FAGL's one-pass angle head (docs/design.md#fagl-components).
 
 FAGL's RA-Net maps one image to C = 18 angle channels. With `angles='turned'` the same network has
 a single output channel, the value of a grasp that closes along the image's columns, and sees each

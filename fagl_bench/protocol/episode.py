@@ -5,7 +5,7 @@ O^- observed; then, until the workspace is empty, `max_failures_in_a_row` grasps
 failed, or `cap` attempts are counted, the policy is shown the observation, its grasp is
 executed with the restorative manipulation, and the step is handed to the caller. Evaluation,
 training, FC-GQ-CNN's training-scene collection, the Gymnasium env and Fig. 5 all play scenes
-through `Episode` (docs/design.md 4.2), so the protocol's rules live here and nowhere else.
+through `Episode` (docs/design.md#evaluation-protocol), so the protocol's rules live here and nowhere else.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from fagl_bench.types import Attempt, Grasp, Observation
 
 @dataclass(frozen=True)
 class Protocol:
-    """The limits of the clearing protocol (Section V-B; docs/design.md 4.2)."""
+    """The limits of the clearing protocol (Section V-B; docs/design.md#evaluation-protocol)."""
 
     max_failures_in_a_row: int = 10  # a scene ends after this many failed grasps in a row
     max_empty_scenes: int = 20  # this many scenes in a row without one attempt: the scenario is broken

@@ -1,4 +1,4 @@
-"""The evaluation protocol (docs/design.md 4.2) and the one schema of its per-attempt rows.
+"""The evaluation protocol (docs/design.md#evaluation-protocol) and the one schema of its per-attempt rows.
 
 For a (method, scenario, object set, seed) the fixed evaluation scenes are cleared one after
 another through the protocol's episode loop (`protocol/episode.py`: grasp until the workspace is
@@ -34,8 +34,6 @@ from fagl_bench.sim.world import World
 from fagl_bench.types import Attempt
 
 TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")
-
-
 
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:

@@ -1,4 +1,4 @@
-"""Training profiles and the configuration of one training run (docs/design.md 4.3).
+"""Training profiles and the configuration of one training run (docs/design.md#training-protocol).
 
 A profile is a list of stages (object set, scenario, grasps): `paper` is 2500 grasps on blocks
 then 500 on seen workpieces; `quick` a budget that finishes in about 10 minutes on 2 cores;
@@ -33,9 +33,9 @@ PROFILES: dict[str, tuple[Stage, ...]] = {
     "paper": (Stage("blocks", "mixed", 2500), Stage("seen", "mixed", 500)),
 }
 STAGES = ("blocks", "seen")
-# Where the grasps of the methods that explore land (docs/design.md 7.7, 7.20): on the cells that
-# show a part (the default: exploration uniform over them, the greedy argmax restricted to them),
-# or anywhere in the workspace (the paper's wording).
+# Where the grasps of the methods that explore land (docs/design.md#exploration-on-parts and
+# docs/design.md#grasp-space): on the cells that show a part (the default: exploration uniform over
+# them, the greedy argmax restricted to them), or anywhere in the workspace (the paper's wording).
 EXPLORE = ("parts", "workspace")
 # The config fields the harness sets itself from the protocol, with the option that sets them:
 # --set refuses them (a run's label names the net, profile and grasp space). The last two only for
@@ -47,7 +47,7 @@ PROTOCOL_FIELDS = {
 }
 # The exploration schedule max(0.5 * decay^t, 0.1) of the methods that explore, per profile: the
 # paper's 0.9998 over 3000 grasps; a short budget reaches the 0.1 floor within its first 60 %
-# instead of spending half of it on random grasps (docs/design.md 7.6).
+# instead of spending half of it on random grasps (docs/design.md#exploration-schedule).
 EPSILON_DECAY = {"smoke": 0.9998, "quick": 0.997, "paper": 0.9998}
 
 

@@ -195,7 +195,7 @@ class EvalConfig(MethodRun):
     fit_gripper: bool = False
     profile: str = "quick"  # learned methods: the training profile of the checkpoint evaluated
     net: str = "lite"
-    explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md 7.20)
+    explore: str = "parts"  # learned methods that explore: where their grasps land (docs/design.md#grasp-space)
     overrides: knobs.Overrides = ()  # learned methods: their config fields set away from the defaults
     success: str = "strict"  # the success rule of the rows, and of the training they evaluate
     camera_noise: str = "none"  # the depth noise of the camera the rows are measured through

@@ -1,4 +1,4 @@
-"""The training protocol (docs/design.md 4.3): grasp, execute with RSS, record, update; checkpoint; resume.
+"""The training protocol (docs/design.md#training-protocol): act, execute with RSS, record, update; checkpoint; resume.
 
 A run trains through the stages of its profile (`protocol/profiles.py`). Training scenes are fresh
 draws from training seeds, played through the protocol's one episode loop (`protocol/episode.py`)

@@ -1,5 +1,5 @@
 """Ablations: a method trained and evaluated over a grid of its config fields, and what each
-field carries (docs/design.md 7.19, 7.21).
+field carries (docs/design.md#fagl-components, docs/design.md#plugins-and-knobs).
 
 Table III, the destruction-tolerance ablation, is the grid over FAGL's `delta` (Section V-E):
 FAGL trained with C scaled by each delta (and by 1), every model evaluated under the base C. The

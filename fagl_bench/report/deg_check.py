@@ -1,5 +1,5 @@
 """Does a DEG normalization grade the grasp? Its validation against the simulator's truth
-(docs/design.md 7.18), from stored rows of any run: every row carries DEG under every
+(docs/design.md#deg-validation), from stored rows of any run: every row carries DEG under every
 normalization beside the truth, so one set of runs answers for all of them.
 
 Among the successful grasps of each scenario (DEG enters the feedback only when g = 1, Eq. 9):
@@ -115,7 +115,7 @@ def label_bits(labels: pd.DataFrame) -> pd.Series:
 
 
 def best_normalization(spearman: pd.DataFrame, labels: pd.DataFrame) -> str:
-    """The default's rule (docs/design.md 7.18): among the normalizations whose label is graded
+    """The default's rule (docs/design.md#deg-validation): among the normalizations whose label is graded
     (at least GRADED_BITS of entropy among the successes), the one with the highest mean Spearman
     rho over the three truths, in every scenario and pooled (a missing rho counts 0)."""
     graded = labels.index[label_bits(labels) >= GRADED_BITS]

@@ -57,7 +57,7 @@ def metric_bars(table: SummaryTable, path: Path) -> Path:
 def deg_validation(
     spearman: pd.DataFrame, labels: pd.DataFrame, aadg: pd.DataFrame, truths: dict[str, str], path: Path
 ) -> Path:
-    """The DEG validation of docs/design.md 7.18 on one page: Spearman rho of each normalization
+    """The DEG validation of docs/design.md#deg-validation on one page: Spearman rho of each normalization
     with each truth per scenario, the spread of the Eq. 9 label among successes, and AADG|g=1 per
     scenario for the measured methods beside the paper's trend (`report/deg_check.py` measures;
     `truths` names the truth columns)."""

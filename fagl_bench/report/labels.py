@@ -27,7 +27,7 @@ def table_label(rows: pd.DataFrame) -> pd.Series:
 
 
 def row_rules(rows: pd.DataFrame) -> pd.Series:
-    """The rule that set each row's g (docs/design.md 7.23); rows stored before the column read 'strict'."""
+    """The rule that set each row's g (docs/design.md#success-rules); rows stored before the column read 'strict'."""
     return rows["success_rule"].fillna("strict") if "success_rule" in rows else pd.Series("strict", index=rows.index)
 
 
@@ -37,7 +37,7 @@ def success_rule(rows: pd.DataFrame) -> str:
 
 
 def published(rows: pd.DataFrame) -> pd.Series:
-    """Rows of no component ablation (docs/design.md 7.19): what Tables I-III and the verdict read."""
+    """Rows of no component ablation (docs/design.md#fagl-components): what Tables I-III and the verdict read."""
     switched = pd.Series(False, index=rows.index)
     for method, defaults in variant_defaults().items():
         mine = rows["method"] == method
@@ -58,11 +58,13 @@ def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
     parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
-    if variant_values() & set(parts):  # a component ablation's row, or a control's (docs/design.md 7.19)
+    if variant_values() & set(parts):  # a component ablation's row, or a control's (docs/design.md#fagl-components)
         return None
-    if "set" in parts or any("=" in p for p in parts):  # config fields set with --set (docs/design.md 7.21)
+    if "set" in parts or any("=" in p for p in parts):  # fields set with --set (docs/design.md#plugins-and-knobs)
         return None
-    if "@" in label or set(parts) & set(NOISE_MODELS):  # a camera with noise, in training or evaluation (7.25)
+    if "@" in label or set(parts) & set(
+        NOISE_MODELS
+    ):  # a noisy camera, in training or evaluation (docs/design.md#camera-noise)
         return None
     tolerance = [p for p in parts[1:] if p.startswith("d") and p[1:2].isdigit()]
     if tolerance and tolerance[0] != "d1":
@@ -71,7 +73,7 @@ def paper_label(label: str) -> str | None:
 
 
 def noise_of(label: str) -> tuple[str, str]:
-    """The camera noise a label names: (its training's, its evaluation's), '' for none (7.25)."""
+    """The camera noise a label names: (its training's, its evaluation's), '' for none (docs/design.md#camera-noise)."""
     base, _, camera = label.split(" (")[0].partition("@")
     return next((p for p in base.split("-")[1:] if p in NOISE_MODELS), ""), camera
 

@@ -1,5 +1,5 @@
-"""Does DEG survive a camera's noise? The validation of docs/design.md 7.18 per noise model
-(docs/design.md 7.25), from stored rows: every row of an evaluation through a noisy camera is
+"""Does DEG survive a camera's noise? The validation of docs/design.md#deg-validation per noise model
+(docs/design.md#camera-noise), from stored rows: every row of an evaluation through a noisy camera is
 labelled `<method>@<model>`, so one results folder holds every model's rows side by side.
 
 Per model and normalization: the mean Spearman rho of DEG with the three truths (pooled over the

@@ -1,4 +1,4 @@
-"""`fagl-bench table --by camera`: what a camera's noise costs each method (issue 23, docs/design.md 7.28).
+"""`fagl-bench table --by camera`: what a camera's noise costs each method (issue 23, docs/design.md#noise-cost).
 
 Drop: every method evaluated through a noisy camera (`<label>@<model>`), per scenario, against the
 same checkpoints evaluated through a perfect one (the label without `@<model>`): its GSR and AADG

@@ -2,7 +2,7 @@
 
 A cell (method, scenario, object set) holds attempts of several seeds; each seed is its own trained
 network and its own evaluation scenes, and a scene holds 1 to 30 attempts that share its pile
-(docs/design.md 7.31). Every metric is a ratio of sums over attempts (GSR, AADG and F over all
+(docs/design.md#intervals). Every metric is a ratio of sums over attempts (GSR, AADG and F over all
 attempts, AADG|g=1 over the successes) and is pooled over the cell's attempts as before. Its
 interval treats the *clusters* as the independent units, never the attempts:
 

@@ -80,12 +80,13 @@ def cell_strata(group: pd.DataFrame) -> list[Attempts]:
 
 
 def outcomes(rows: pd.DataFrame, objects: str = "seen") -> pd.DataFrame:
-    """The share of attempts ending in each outcome, per method and scenario (docs/design.md 4.4)."""
+    """The share of attempts ending in each outcome, per method and scenario (docs/design.md#ground-truth)."""
     chosen = rows[rows["objects"] == objects]
     keys = table_label(chosen)
     shares = pd.crosstab([keys, chosen["scenario"]], chosen["outcome"], normalize="index")
     shares = shares.reindex(columns=[o for o in OUTCOMES if o in shares.columns])
-    # g beside the outcomes: under --success paper a multi_pick or lost_on_place may have g = 1 (7.23)
+    # g beside the outcomes: under --success paper a multi_pick or lost_on_place may have g = 1
+    # (docs/design.md#success-rules)
     shares["GSR"] = chosen["g"].astype(float).groupby([keys, chosen["scenario"]]).mean()
     shares["n"] = chosen.groupby([keys, "scenario"]).size()
     shares.index.names = ["method", "scenario"]
@@ -199,7 +200,7 @@ def stored_table(
 
 def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
     """One line per table row whose learned runs computed in more than one precision. Such rows
-    pool two equally valid draws (docs/design.md 7.22), which a reader should be told; a run whose
+    pool two equally valid draws (docs/design.md#bf16-precision), which a reader should be told; a run whose
     manifest is missing or damaged says nothing."""
     if not {"net", "run_id"} <= set(rows.columns):
         return []
@@ -217,7 +218,7 @@ def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
         if len(counts) > 1:
             kinds = " and ".join(f"{kind} ({n} runs)" for kind, n in counts.items())
             lines.append(
-                f"{label} pools runs computed in {kinds}: equally valid draws (docs/design.md 7.22); "
+                f"{label} pools runs computed in {kinds}: equally valid draws (docs/design.md#bf16-precision); "
                 "FAGL_BENCH_BF16 keeps a study in one precision"
             )
     return lines

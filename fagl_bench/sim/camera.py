@@ -168,7 +168,7 @@ PART_MIN_CELLS = 20  # 80 mm^2; the smallest part's top view (the dowel pin's) i
 
 
 def noisy_part_cells(depth: np.ndarray) -> np.ndarray:
-    """The cells that show a part, read through a noisy camera (docs/design.md 7.29): on the depth
+    """The cells that show a part, read through a noisy camera (docs/design.md#noisy-part-cells): on the depth
     heightmap of the median-filtered frame, the cells above PART_HEIGHT_M, opened with a 3 x 3
     square (a cell of noise standing alone is not a part) and kept where at least PART_MIN_CELLS
     of them join (8-connected)."""

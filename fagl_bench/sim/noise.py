@@ -1,4 +1,4 @@
-"""A camera that is not perfect: noise models for the depth image (docs/design.md 7.25).
+"""A camera that is not perfect: noise models for the depth image (docs/design.md#camera-noise).
 
 Each model is applied to the rendered depth image (metres along the optical axis, inf where
 there is no reading) before it is projected into heightmaps, so every method, and DEG, sees the
@@ -42,7 +42,6 @@ FIELD_SD_M, FIELD_CELL_PX, FIELD_PROBABILITY = 0.005, 4, 0.5  # Dex-Net's correl
 AXIAL_SD = (0.0012, 0.0019, 0.4)  # Nguyen et al. 2012: a + b (z - z0)^2
 BASELINE_M = 0.075  # projector to IR camera of a Kinect-class sensor
 STEP_M, STEP_DROP = 0.010, 0.5  # a depth step the match window cannot straddle, and how often it fails
-
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The restorative manipulation of Section IV-D (docs/design.md 4.1), executed for every grasp.
+"""The restorative manipulation of Section IV-D (docs/design.md#restorative-manipulation), executed for every grasp.
 
 (1) move to T^l, `l` above T, rotated to phi; (2) descend to T; close; check success by the
 finger distance; (3) lift back to T^l along the same line, g = 1 if the part is still held;
@@ -6,7 +6,7 @@ finger distance; (3) lift back to T^l along the same line, g = 1 if the part is 
 let the scene settle and capture O^+; (5) grasp it again and (6) carry it out of the workspace.
 On failure the gripper retreats home. DEG compares the color heightmaps of O^- and O^+.
 
-Two success rules (`RssConfig.success`, docs/design.md 7.23). `strict`, the default: g = 1 iff
+Two success rules (`RssConfig.success`, docs/design.md#success-rules). `strict`, the default: g = 1 iff
 exactly one part rose, the fingers still hold it at T^l, and it is still held when the put-back
 reaches T. `paper`, the paper's own check by the finger distance after the lift: g = 1 iff at
 T^l the fingers stopped apart, each touching a part that rose, so a double pick (one part in each
@@ -123,7 +123,7 @@ class RestorativeExecutor:
 
     def observation(self, maps: Heightmaps) -> Observation:
         """What a method sees of a frame; through a noisy camera, with the part cells read off its
-        median-filtered heightmaps (docs/design.md 7.29). The methods never see those maps."""
+        median-filtered heightmaps (docs/design.md#noisy-part-cells). The methods never see those maps."""
         if not self.noise.on:
             return Observation(color=maps.color, depth=maps.depth)
         return Observation(maps.color, maps.depth, noisy_part_cells(self.median_heightmaps(maps).depth))
@@ -293,4 +293,3 @@ def quaternion_angle_deg(q1, q2) -> float:
     """The angle of the rotation between two orientations, degrees."""
     dot = abs(float(np.dot(q1, q2)))
     return float(np.degrees(2 * np.arccos(min(1.0, dot))))
-
