@@ -132,6 +132,6 @@ def test_importing_the_report_loads_neither_pybullet_nor_torch():
 
 
 def test_every_module_says_what_it_is_for():
-    """The code map lives in the modules' docstrings (docs/design.md's layout lists them)."""
+    """The code map lives in the modules' docstrings (docs/design.md#layout points to them)."""
     bare = [name for name, path in modules().items() if len(ast.get_docstring(ast.parse(path.read_text())) or "") < 20]
     assert not bare
