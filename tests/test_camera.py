@@ -96,7 +96,7 @@ def test_camera_sees_the_whole_workspace(camera):
 @pytest.mark.parametrize("objects", ["seen", "unseen"])
 @pytest.mark.parametrize("scenario", ["scattered", "cluttered"])
 def test_otsu_foreground_agrees_with_the_segmentation(world, camera, objects, scenario):
-    """DESIGN 3.1: the tray is darker than every part, so Otsu's foreground is the parts."""
+    """The tray (docs/design.md#tray-and-gripper) is darker than every part, so Otsu's foreground is the parts."""
     seed = eval_seeds(load_scenario(scenario))[0]
     scene = Scene.from_json(fixed_scene_path(scenario, objects, seed).read_text())
     bodies = build_scene(world, scene, load_object_set(objects))

@@ -117,8 +117,10 @@ def test_a_damaged_manifest_is_one_line(tmp_path):
 def test_an_output_folder_under_a_file_is_refused_before_any_work(tmp_path, command):
     (tmp_path / "file").write_text("x")
     out = tmp_path / "file" / "figures"
-    result = invoke(*command, "--out", str(out), "--results", str(tmp_path)) if command[0] == "plot" else invoke(
-        *command, "--out", str(out)
+    result = (
+        invoke(*command, "--out", str(out), "--results", str(tmp_path))
+        if command[0] == "plot"
+        else invoke(*command, "--out", str(out))
     )
     assert_one_line_error(result, "cannot be created")
 

@@ -255,7 +255,6 @@ def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
     assert network["conditions_differ"] == {"camera_noise": {"trained": "none", "evaluated": "kinect"}}
 
 
-
 def test_a_strict_network_scored_under_the_papers_rule_is_a_run_of_its_own_that_says_so(studies, tmp_path):
     train_config = TRAININGS["fagl"]  # published, trained under the strict rule
     config = EvalConfig("fagl", "single", attempts=1, profile="smoke", success="paper", train_success="strict")

@@ -136,7 +136,6 @@ def test_an_unknown_noise_model_is_one_line(tmp_path):
     assert_one_line_error(CliRunner().invoke(app, ["run", "--train-noise", "dex"]), "does not learn")
 
 
-
 def reference_rows(label: str, moved: list[float], deg: list[float]) -> pd.DataFrame:
     """Successful attempts of one label, each reading `deg` under every normalization."""
     n = len(moved)

@@ -266,7 +266,7 @@ def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, 
     assert grasp.pixel is not None and 0 <= grasp.pixel[0] < 224
 
 
-# --- the grasp space (docs/design.md 7.20) ----------------------------------------------------
+# --- the grasp space (docs/design.md#grasp-space) -----------------------------------------------
 
 
 def depth_only(obs: Observation) -> Observation:

@@ -1,4 +1,4 @@
-"""The two success rules (`--success strict|paper`, docs/design.md 7.23): a double pick fails under
+"""The two success rules (`--success strict|paper`, docs/design.md#success-rules): a double pick fails under
 strict and succeeds under the paper's finger-distance check, and the rule names every run it sets."""
 
 from __future__ import annotations
