@@ -136,6 +136,18 @@ def test_otsu_splits_above_its_floor_where_the_histogram_says_so():
     assert (binarize(image) == (gray == 200)).all()
 
 
+def test_otsus_floor_lies_between_the_brightest_tray_and_the_darkest_part():
+    # black shadows 0 (4480 cells), the tray at its brightest 44 (45296), one dark part 86 (400).
+    # {0} | {44, 86}: 0.0893 * 0.9107 * 44.37^2 = 160.1 beats {0, 44} | {86}: 16.7, so Otsu splits
+    # the shadows from the rest (threshold 0) and the floor decides: any floor in [44, 86) keeps
+    # the part and nothing else; at 40 the tray turns foreground, at 90 the part is lost
+    gray = np.full((224, 224), 44)
+    gray[:20] = 0
+    gray[100:120, 100:120] = 86
+    image = np.repeat(gray[..., None], 3, axis=2).astype(np.uint8)
+    assert (binarize(image) == (gray == 86)).all()
+
+
 def test_empty_tray_with_shadows_has_no_foreground():
     mask = np.zeros((224, 224), bool)
     image = color_image(mask)
