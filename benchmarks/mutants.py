@@ -4,6 +4,7 @@ applied to a copy of this checkout, with the fast suite run against the copy.
     python benchmarks/mutants.py                  # every mutant against the fast suite (-x)
     python benchmarks/mutants.py --only depth     # mutants whose name contains 'depth'
     python benchmarks/mutants.py --tests tests/test_grasp_rules.py tests/test_rss.py
+    python benchmarks/mutants.py --own            # each mutant against its own test file only
     python benchmarks/mutants.py --at 738662d^    # the table before: that commit's code and tests
     python benchmarks/mutants.py --shard 0/2 & python benchmarks/mutants.py --shard 1/2   # on 2 cores
     python benchmarks/mutants.py --out mutants.csv --timeout 600
@@ -17,7 +18,8 @@ hangs), `crash` (pytest killed, e.g. out of memory). With --at, a mutant whose c
 commit reads n/a. Prints one line per mutant (its result, seconds, the failing test or what went
 wrong), writes the same table to --out (CSV) if given, and exits 1 unless every mutant tried was
 caught. A mutant whose text is not found exactly once is an error: the rule moved, and the list
-here must follow it.
+here must follow it. The last full run's table is committed as benchmarks/mutants.csv (a test
+checks it lists every mutant defined here, where each lives, and what caught it).
 """
 
 from __future__ import annotations
@@ -49,9 +51,9 @@ class Mutant:
 MUTANTS = (
     Mutant("double picks never detected", "test_success", "fagl_bench/sim/rss.py",
            'if len(lifted) > 1:', 'if len(lifted) > 5:'),
-    Mutant("grasp depth 12 mm, not 22", "test_grasp_rules", "fagl_bench/sim/gripper.py",
+    Mutant("grasp depth 12 mm, not 22", "test_grasp_rules", "fagl_bench/config.py",
            'grasp_depth_m: float = 0.022', 'grasp_depth_m: float = 0.012'),
-    Mutant("floor margin 0 mm, not 2", "test_grasp_rules", "fagl_bench/sim/gripper.py",
+    Mutant("floor margin 0 mm, not 2", "test_grasp_rules", "fagl_bench/config.py",
            'min_tip_height_m: float = 0.002', 'min_tip_height_m: float = 0.0'),
     Mutant("no aliasing hole ever filled", "test_grasp_rules", "fagl_bench/sim/camera.py",
            '.sum(axis=0) >= 6)', '.sum(axis=0) >= 9)'),
@@ -77,6 +79,8 @@ MUTANTS = (
            'symmetric = (k + N_ROTATIONS // 2) % N_ROTATIONS', 'symmetric = k'),
     Mutant("AIN turns the scene the wrong way", "test_peers", "baselines/ain.py",
            'turned = rotate(padded, -phi)', 'turned = rotate(padded, phi)'),
+    Mutant("AIN's map turned back the wrong way", "test_peers", "baselines/ain.py",
+           'GRASPABLE : GRASPABLE + 1], phi)', 'GRASPABLE : GRASPABLE + 1], -phi)'),
     Mutant("captures read as BGR", "test_captures", "fagl_bench/captures.py",
            'cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2RGB)', 'image[..., :3]'),
     Mutant("depth.png read at 0.1 mm always", "test_captures", "fagl_bench/captures.py",
@@ -90,6 +94,38 @@ MUTANTS = (
            'shadow[:, s:] |= disparity[:, :-s] - disparity[:, s:] >= s'),
     Mutant("the -med DEG measured unfiltered", "test_deg", "fagl_bench/sim/rss.py",
            'capture = median_filtered(maps.capture, MEDIAN_PX)', 'capture = maps.capture'),
+    Mutant("a part lost on place still counts", "test_success", "fagl_bench/sim/rss.py",
+           'return "success" if still_held else "lost_on_place"', 'return "success"'),
+    Mutant("retry memory: new scene at 0.20", "test_protocol", "fagl_bench/methods.py",
+           'change: float = 0.10, radius_px', 'change: float = 0.20, radius_px'),
+    Mutant("retry memory blocks 2 px, not 3", "test_protocol", "fagl_bench/methods.py",
+           'radius_px: int = 3):', 'radius_px: int = 2):'),
+    Mutant("epsilon starts at 0.4", "test_learning", "fagl_bench/learning/dqn_agent.py",
+           'epsilon_start: float = 0.5', 'epsilon_start: float = 0.4'),
+    Mutant("epsilon decays by 0.9997", "test_learning", "fagl_bench/learning/dqn_agent.py",
+           'epsilon_decay: float = 0.9998', 'epsilon_decay: float = 0.9997'),
+    Mutant("epsilon one grasp ahead", "test_learning", "fagl_bench/learning/agent.py",
+           'cfg.epsilon_decay**self.grasps_seen', 'cfg.epsilon_decay ** (self.grasps_seen + 1)'),
+    Mutant("fingers 45 mm, not 55 (palm reach)", "test_grasp_rules", "fagl_bench/config.py",
+           'finger_length_m: float = 0.055', 'finger_length_m: float = 0.045'),
+    Mutant("a scene ends after 9 failures", "test_protocol", "fagl_bench/protocol/episode.py",
+           'max_failures_in_a_row: int = 10', 'max_failures_in_a_row: int = 9'),
+    Mutant("broken scenario after 19 empty", "test_protocol", "fagl_bench/protocol/episode.py",
+           'max_empty_scenes: int = 20', 'max_empty_scenes: int = 19'),
+    Mutant("no Otsu: the floor splits all", "test_quality", "fagl_bench/quality.py",
+           'cv2.THRESH_BINARY + cv2.THRESH_OTSU', 'cv2.THRESH_BINARY'),
+    Mutant("Otsu's floor at gray 40", "test_quality", "fagl_bench/quality.py",
+           'OTSU_FLOOR = 60', 'OTSU_FLOOR = 40'),
+    Mutant("ADG ladder's steps open above", "test_quality", "fagl_bench/quality.py",
+           'if c[i - 1] < p <= c[i]:', 'if c[i - 1] <= p < c[i]:'),
+    Mutant("heightmap loses its last row", "test_camera", "fagl_bench/sim/camera.py",
+           '(row < n) & (col >= 0)', '(row < n - 1) & (col >= 0)'),
+    Mutant("points above 0.25 m kept", "test_camera", "fagl_bench/sim/camera.py",
+           ' & (z <= workspace.max_height_m)', ''),
+    Mutant("a network's seal ignores its bytes", "test_networks", "fagl_bench/protocol/networks.py",
+           'if _digest(path) != seal["sha256"]:', 'if False:'),
+    Mutant("a checkpoint's seal ignores bytes", "test_failures", "fagl_bench/seals.py",
+           'if _digest(path) != digest:', 'if False:'),
 )  # fmt: skip
 
 
@@ -151,12 +187,19 @@ def catch(tree: Path, mutant: Mutant, tests: list[str], clean: Path, timeout: fl
     if outcome.kind == "passed":
         outcome = run_suite(tree, tests, timeout)
     if outcome.kind == "passed":
-        return Outcome("SURVIVED")
+        return Outcome("SURVIVED", "every test passed with it")
     if outcome.kind != "failed":
         return outcome
     if run_suite(clean, [outcome.detail], timeout).kind != "passed":
         return Outcome("error", f"{outcome.detail} fails without the mutant too")
     return Outcome("caught", outcome.detail)
+
+
+def line_of(mutant: Mutant, tree: Path) -> int:
+    """The line of the unmutated file where the mutant's text begins (0 when it is not there)."""
+    path = tree / mutant.path
+    text = path.read_text() if path.is_file() else ""
+    return text[: text.index(mutant.old)].count("\n") + 1 if mutant.old in text else 0
 
 
 def prepared(folder: Path, at: str) -> Path:
@@ -175,6 +218,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="", help="Run the mutants whose name contains this text.")
     parser.add_argument("--tests", nargs="*", default=[], help="Test files or ids (default: the fast suite).")
+    parser.add_argument("--own", action="store_true", help="Each mutant against its own test file only.")
     parser.add_argument("--at", default="", help="Mutate this commit's tree, run its own tests.")
     parser.add_argument("--shard", default="0/1", help="K/N: every N-th mutant from the K-th (run N at once).")
     parser.add_argument("--timeout", type=float, default=1800, help="Seconds one pytest run may take.")
@@ -193,16 +237,18 @@ def main() -> int:
                     print(f"{mutant.name:<36} {'n/a':<9} {'':>7}  (its code is not at {args.at})", flush=True)
                     continue
                 start = time.perf_counter()
-                outcome = catch(tree, mutant, args.tests, clean, args.timeout)
+                tests = [f"tests/{mutant.target}.py"] if args.own else args.tests
+                outcome = catch(tree, mutant, tests, clean, args.timeout)
             seconds = time.perf_counter() - start
-            table.append((mutant.name, outcome.kind, round(seconds), outcome.detail))
+            where = (mutant.path, line_of(mutant, clean))
+            table.append((mutant.name, *where, outcome.kind, round(seconds), outcome.detail))
             print(f"{mutant.name:<36} {outcome.kind:<9} {seconds:>7.0f}  {outcome.detail}", flush=True)
-    caught = sum(kind == "caught" for _, kind, _, _ in table)
+    caught = sum(row[3] == "caught" for row in table)
     print(f"{caught} of {len(table)} mutants caught")
     if args.out:
         with open(args.out, "w", newline="") as out:
             writer = csv.writer(out)
-            writer.writerow(["mutant", "result", "seconds", "detail"])
+            writer.writerow(["mutant", "file", "line", "result", "seconds", "detail"])
             writer.writerows(table)
     return 0 if caught == len(table) else 1
 
