@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from fagl_bench import knobs
 from fagl_bench.errors import FaglError
+from fagl_bench.names import check_seeds
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.registry import method_spec
 
@@ -30,8 +31,7 @@ def overrides(sets: list[str], **shorthands) -> dict[str, object]:
 def evaluations(method: str, scenario: str, objects: str, attempts: int, seed: int, seeds: int, sets: dict,
                 **options) -> list[EvalConfig]:  # fmt: skip
     """One evaluation per seed from `seed` on, validated; `options` are EvalConfig's protocol fields."""
-    if seeds < 1:
-        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    check_seeds(seeds)
     spec = method_spec(method)
     configs = [
         EvalConfig(spec.name, scenario, objects, attempts, k, overrides=sets, spec=spec, **options)

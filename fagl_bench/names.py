@@ -23,6 +23,13 @@ NOISE_MODELS = ("none", "norm", "trans", "dex", "kinect")
 SUCCESS_RULES = ("strict", "paper")
 
 
+def check_seeds(seeds: int) -> int:
+    """The number of training seeds a command runs or tables: at least one (the one check of it)."""
+    if seeds < 1:
+        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    return seeds
+
+
 def check_noise(model: str) -> str:
     if model not in NOISE_MODELS:
         raise FaglError(f"unknown --camera-noise '{model}': choose {', '.join(NOISE_MODELS)}")

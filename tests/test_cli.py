@@ -66,6 +66,21 @@ def test_bad_input_gets_one_clear_error_line(tmp_path, args, fragment):
     assert_one_line_error(invoke(*args, *(["--out", str(tmp_path)] if args[0] == "scenes" else [])), fragment)
 
 
+@pytest.mark.parametrize(
+    "command",
+    [
+        ("run", "--method", "random", "--scenario", "single"),
+        ("table",),
+        ("ablate", "--delta", "0.5"),
+        ("reproduce", "--dry-run"),
+    ],
+)
+def test_zero_seeds_is_one_error_line_on_every_command_that_takes_them(tmp_path, command):
+    result = invoke(*command, "--seeds", "0", "--results", str(tmp_path / "r"))
+    assert_one_line_error(result, "--seeds must be at least 1, got 0")
+    assert not (tmp_path / "r" / "runs").exists()  # refused before anything ran
+
+
 def test_a_file_that_is_not_a_mesh(tmp_path):
     (tmp_path / "notes.obj").write_text("shopping list: nuts, bolts\n")
     assert_one_line_error(invoke("objects", "--set", str(tmp_path)), "not a readable mesh")

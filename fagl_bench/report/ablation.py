@@ -20,7 +20,7 @@ import pandas as pd
 
 from fagl_bench import knobs
 from fagl_bench.errors import FaglError
-from fagl_bench.names import SCENARIOS
+from fagl_bench.names import SCENARIOS, check_seeds
 from fagl_bench.norms import DEFAULT_DEG_NORM
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.report.labels import object_set_name
@@ -92,8 +92,7 @@ def evaluations(
 ) -> list[EvalConfig]:
     """The evaluations of a grid: the template with each variant's fields set (over its own
     overrides), on each scenario and seed from the template's, validated."""
-    if seeds < 1:
-        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    check_seeds(seeds)
     if not template.learned:
         raise FaglError(f"'{template.method}' does not learn; it has nothing to ablate")
     base = dict(template.overrides)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from fagl_bench.errors import FaglError
 from fagl_bench.methods import MethodSpec
-from fagl_bench.names import SCENARIOS, check_noise
+from fagl_bench.names import SCENARIOS, check_noise, check_seeds
 from fagl_bench.protocol.jobs import Job
 from fagl_bench.protocol.profiles import check_explore, check_net, check_profile, check_success
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
@@ -46,8 +46,9 @@ def plan(
     check_noise(train_noise)
     check_net(net)
     check_explore(explore)
-    if seeds < 1 or attempts < 1:
-        raise FaglError("--seeds and --attempts must be at least 1")
+    check_seeds(seeds)
+    if attempts < 1:
+        raise FaglError(f"--attempts must be a positive number, got {attempts}")
     if methods is None:
         from fagl_bench.registry import resolve_methods
 

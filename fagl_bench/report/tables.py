@@ -16,7 +16,7 @@ import pandas as pd
 
 from fagl_bench.errors import FaglError
 from fagl_bench.metrics import aadg, aadg_success, f_score, gsr
-from fagl_bench.names import SCENARIOS
+from fagl_bench.names import SCENARIOS, check_seeds
 from fagl_bench.protocol.store import DamagedFile, ResultStore
 from fagl_bench.report.labels import method_rank, object_set_name, paper_label, success_rule, table_label
 from fagl_bench.report.stats import Attempts, interval, scenes
@@ -165,8 +165,8 @@ def check_options(fmt: str, by: str | None = None) -> None:
 def stored_rows(results: Path, seeds: int | None = None, damaged: list | None = None) -> pd.DataFrame:
     """Every stored row (of seeds 0..seeds-1 only, if given); with a `damaged` list, the runs whose
     files cannot be read are left out and appended to it instead of raising."""
-    if seeds is not None and seeds < 1:
-        raise FaglError(f"--seeds must be at least 1, got {seeds}")
+    if seeds is not None:
+        check_seeds(seeds)
     rows = ResultStore.open(results, create=False).all_rows(damaged)
     return rows[rows["seed"] < seeds] if seeds is not None and len(rows) else rows
 
