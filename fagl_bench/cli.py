@@ -177,6 +177,7 @@ def ablate(
     camera_noise: opt.CameraNoiseOption = "none",
     train_noise: opt.TrainNoiseOption = "none",
     paper: Annotated[bool, typer.Option(help="Print the paper's Table III beside ours.")] = False,
+    retrain: opt.RetrainOption = False,
 ) -> None:
     """Table III: FAGL trained with C scaled by each delta (and by 1), all evaluated under the base C;
     with --component, the grid of FAGL's components switched off; with --grid, any learned method
@@ -190,7 +191,8 @@ def ablate(
     options = dict(profile=profile, net=net, success=success, camera_noise=camera_noise, train_noise=train_noise)
     template = door.evaluations(method, "single", objects, attempts, seed, 1, door.overrides(sets), **options)[0]
     configs, fields = ablation.plan(template, delta, component, grid, scenario, seeds)
-    summary = ablation.run(configs, results, partial(_run, results=results, how=Execution(workers, device="auto")))
+    how = Execution(workers, device="auto", retrain=retrain)
+    summary = ablation.run(configs, results, partial(_run, results=results, how=how))
     tolerance = list(fields) == ["delta"] and template.spec.tolerance
     reference = paper_cells(summary.objects, ablation=True) if paper and tolerance and method == SUBJECT else None
     title = "Table III" if tolerance else f"{template.method}: " + ", ".join(fields)
@@ -220,6 +222,7 @@ def reproduce(
     train_noise: opt.TrainNoiseOption = "none",
     ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
+    retrain: opt.RetrainOption = False,
 ) -> None:
     """The whole study: every method trained and evaluated on every scenario and object set at 3
     seeds, both ablations, the tables, FAGL against each peer, the figures. Resumable: run it again."""
@@ -235,12 +238,11 @@ def reproduce(
         profile, seeds, attempts, net, specs, explore, ablations, fields, success, tuple(objects), fit_gripper,
         camera_noise, train_noise,
     )  # fmt: skip
-    execute.check_execution(results, Execution(workers, ray, device), tuple(objects), fit_gripper)
-    print_study_plan(jobs, results, workers, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
+    how = Execution(workers, ray, device, retrain=retrain)
+    execute.check_execution(results, how, tuple(objects), fit_gripper)
+    print_study_plan(jobs, results, how, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
-
-    how = Execution(workers, ray, device)
     wall = execute.run_study(jobs, results, how, report, partial(_run, results=results, how=how))
     labels = {job.config.label for job in jobs}
     noise = dict(train_noise=train_noise, camera_noise=camera_noise)

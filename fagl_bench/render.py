@@ -186,12 +186,14 @@ def print_training(result, config) -> None:
         console.print(f"TensorBoard: tensorboard --logdir {result.checkpoint.parent.parent}", highlight=False)
 
 
-def print_study_plan(jobs, results, workers: int, what: str) -> None:
+def print_study_plan(jobs, results, how, what: str) -> None:
+    """The jobs of a study by method, and how many are left to run as `how` runs them (a published
+    network is a training done, unless `how.retrain`)."""
     from fagl_bench.protocol.jobs import job_done, remaining_s
     from fagl_bench.report import study
 
-    left = remaining_s(jobs, results, workers=workers)
-    todo = sum(not job_done(j, results) for j in jobs)
+    left = remaining_s(jobs, results, workers=how.workers, retrain=how.retrain)
+    todo = sum(not job_done(j, results, how.retrain) for j in jobs)
     out = Table(box=box.SIMPLE_HEAD)
     for column in ("method as tabled", "seeds", "trainings", "evaluations"):
         out.add_column(column, no_wrap=True)

@@ -341,6 +341,14 @@ def test_reproduce_counts_a_published_training_as_done(studies, tmp_path):
     _publish_as(weights_file(studies, "fagl"), published)
     assert job_done(Job("train", published), tmp_path)
     assert not job_done(Job("train", other), tmp_path)  # seed 1 is not published: it trains
+    assert not job_done(Job("train", published), tmp_path, retrain=True)  # --retrain: one's own
+
+
+def test_reproduce_plans_a_published_training_as_done_unless_retrain(tmp_path):
+    # the committed quick study publishes FC-GQ-CNN's seed 0: one training and six evaluations
+    args = ["reproduce", "--method", "fcgqcnn", "--seeds", "1", "--no-ablations", "--dry-run", "--results", tmp_path]
+    assert "7 jobs, 6 to run" in invoke(*args).output
+    assert "7 jobs, 7 to run" in invoke(*args, "--retrain").output
 
 
 def test_a_card_missing_its_seal_is_one_error(studies):

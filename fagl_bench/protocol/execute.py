@@ -68,17 +68,20 @@ def run_study(
 
     spent, estimated = 0.0, 0.0
     start = time.perf_counter()
-    jobs = [j for j in jobs if not unneeded(j, jobs, results)]
-    trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results)]
+    retrain = how.retrain  # a published network is not a training done: train one's own
+    jobs = [j for j in jobs if not unneeded(j, jobs, results, retrain)]
+    trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results, retrain)]
     if trainings and (ray_address or (workers > 1 and len(trainings) > 1)):
         spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address)
     for i, job in enumerate(jobs):
-        if job_done(job, results):
+        if job_done(job, results, retrain):
             continue
         speed = spent / estimated if estimated > 0 else 1.0
         if report:
-            report(f"[{i + 1}/{len(jobs)}] {job.kind} {job.name}", remaining_s(jobs[i:], results, speed, workers))
-        share = 1.0 - job_progress(job, results)
+            report(
+                f"[{i + 1}/{len(jobs)}] {job.kind} {job.name}", remaining_s(jobs[i:], results, speed, workers, retrain)
+            )
+        share = 1.0 - job_progress(job, results, retrain)
         t0 = time.perf_counter()
         execute(job)
         spent += time.perf_counter() - t0

@@ -36,29 +36,30 @@ class Job:
         return c.attempts * (ATTEMPT_S.get(c.scenario, 0.3) + cost.decide_s)
 
 
-def job_done(job: Job, results: Path) -> bool:
+def job_done(job: Job, results: Path, retrain: bool = False) -> bool:
     """A training is done when the results folder holds its checkpoint, or a network of it is
-    published (its evaluations read that one); an evaluation when its run is stored whole."""
+    published (its evaluations read that one; not with `retrain`); an evaluation when its run is
+    stored whole."""
     if job.kind == "train":
-        return has_checkpoint(results, job.config) or published_source(results, job.config) is not None
+        return has_checkpoint(results, job.config) or published_source(results, job.config, retrain) is not None
     store = ResultStore.open(results)
     manifest = store.manifest(job.config.run_id)
     return bool(manifest and manifest.get("complete"))
 
 
-def unneeded(job: Job, jobs: list[Job], results: Path) -> bool:
+def unneeded(job: Job, jobs: list[Job], results: Path, retrain: bool = False) -> bool:
     """A training whose evaluations in `jobs` are all stored (its checkpoint need not be there:
     rows carried from another machine, or kept when the checkpoints were not)."""
-    if job.kind != "train" or job_done(job, results):
+    if job.kind != "train" or job_done(job, results, retrain):
         return False
     c = job.config
     mine = [j for j in jobs if j.kind == "evaluate" and j.config.label == c.label and j.config.seed == c.seed]
     return bool(mine) and all(job_done(j, results) for j in mine)
 
 
-def job_progress(job: Job, results: Path) -> float:
+def job_progress(job: Job, results: Path, retrain: bool = False) -> float:
     """The fraction of a job already stored (a resumed training or evaluation)."""
-    if job_done(job, results):
+    if job_done(job, results, retrain):
         return 1.0
     if job.kind == "train":
         log = checkpoint_dir(results, job.config) / "log.parquet"
@@ -68,11 +69,11 @@ def job_progress(job: Job, results: Path) -> float:
     return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
 
 
-def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1) -> float:
+def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1, retrain: bool = False) -> float:
     """Seconds left: each job's estimate times its unfinished share, scaled by the measured speed
     (actual / estimated seconds over the jobs this study has run so far). Trainings run side by
     side while more than one is left (`run_study`)."""
-    left = {id(job): 1.0 - job_progress(job, results) for job in jobs}
+    left = {id(job): 1.0 - job_progress(job, results, retrain) for job in jobs}
     trainings = sum(job.kind == "train" and left[id(job)] > 0 for job in jobs)
     side_by_side = min(workers, trainings) if trainings > 1 else 1
     return speed * sum(job.estimate_s(side_by_side) * left[id(job)] for job in jobs)
