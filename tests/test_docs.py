@@ -196,3 +196,22 @@ def test_the_survival_table_reads_the_committed_comparisons():
             expected = (r[value.format(metric)], r[f"{metric}_lo"], r[f"{metric}_hi"])
             assert numbers == [f"{v:+.2f}" for v in expected], (study, difference, scenario, metric)
             assert (state in ("held", "new")) == (r[f"{metric} verdict"] != "within noise"), cell
+
+
+def test_the_papers_setting_cell_by_cell_is_what_its_rows_give():
+    # docs/results.md's copy of `table --by reproduction` on the committed paper-setting study
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+
+    study = str(ROOT / "results" / "studies" / "paper-setting")
+    args = ["table", "--by", "reproduction", "--results", study, "--format", "markdown"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    printed = [line for line in result.output.splitlines() if line.startswith("|")]
+    header = "| objects | method | scenario | seeds | scenes | GSR | AADG | AADG (Eq. 1) |"
+    assert printed[0] == header and len(printed) > 2
+    copy = (ROOT / "docs" / "results.md").read_text().splitlines()
+    start = copy.index(header)
+    assert copy[start : start + len(printed)] == printed
+    assert not copy[start + len(printed)].startswith("|")  # no row the study no longer gives
