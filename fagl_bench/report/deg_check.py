@@ -17,7 +17,7 @@ import pandas as pd
 from fagl_bench.errors import FaglError
 from fagl_bench.norms import DEG_NORMS, WIDE
 from fagl_bench.quality import FeedbackConfig, adg, adg_hat, feedback
-from fagl_bench.report.paper import ADG_PER_SUCCESS, TABLE_I
+from fagl_bench.report.paper import PAPER_METHODS, TABLE_I
 from fagl_bench.types import deg_column
 
 SCENARIOS = ("single", "scattered", "cluttered")
@@ -90,7 +90,7 @@ def label_distribution(rows: pd.DataFrame, labels: FeedbackConfig | None = None)
 
 def aadg_given_success(rows: pd.DataFrame) -> pd.DataFrame:
     """AADG|g=1 (mean 1 - DEG over the successes) per table label, normalization and scenario, and the
-    paper's AADG / GSR of Table I beside it as `paper-<method>` rows (FAGL and VGL)."""
+    paper's AADG / GSR of Table I beside it as `paper-<method>` rows (each of its methods)."""
     chosen = with_truth(rows)
     out = []
     for method, group in chosen.groupby("label"):
@@ -100,7 +100,7 @@ def aadg_given_success(rows: pd.DataFrame) -> pd.DataFrame:
                 values = group.loc[group["scenario"] == scenario, deg_column(norm)]
                 entry[scenario] = float(1 - values.mean()) if len(values) else np.nan
             out.append(entry)
-    for method in ADG_PER_SUCCESS:
+    for method in PAPER_METHODS:
         paper = {s: TABLE_I[(method, s)]["AADG"] / TABLE_I[(method, s)]["GSR"] for s in SCENARIOS}
         out.append({"method": f"paper-{method}", "deg_norm": "", **paper})
     return pd.DataFrame(out)
