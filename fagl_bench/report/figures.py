@@ -7,6 +7,7 @@ for the purpose in a fresh world; nothing is typed in.
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
@@ -85,11 +86,11 @@ def deg_validation(
     axes[1].legend(fontsize=7)
     layouts = [s for s in scenarios if s in aadg.columns]  # the pooled `all` has no AADG of its own
     colours = {norm: plt.cm.tab10(i) for i, norm in enumerate(norms)}
-    paper_styles = iter(("--", "-."))
+    paper_styles = itertools.cycle(("--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1))))  # one per paper method
     for _, row in aadg.iterrows():
         values = [row[s] for s in layouts]
         if row["method"].startswith("paper-"):
-            axes[2].plot(layouts, values, next(paper_styles), color="black", linewidth=2.5, label=row["method"])
+            axes[2].plot(layouts, values, linestyle=next(paper_styles), color="black", linewidth=2, label=row["method"])
         else:
             style, colour = ("-o" if row["method"] == "oracle" else ":s"), colours.get(row["deg_norm"])
             axes[2].plot(layouts, values, style, color=colour, label=f"{row['method']} {row['deg_norm']}")
