@@ -19,7 +19,8 @@ commit reads n/a. Prints one line per mutant (its result, seconds, the failing t
 wrong), writes the same table to --out (CSV) if given, and exits 1 unless every mutant tried was
 caught. A mutant whose text is not found exactly once is an error: the rule moved, and the list
 here must follow it. The last full run's table is committed as benchmarks/mutants.csv (a test
-checks it lists every mutant defined here, where each lives, and what caught it).
+checks it lists every mutant defined here, where each lives, and what caught it); --out on a
+table that exists replaces the rows of the mutants run and keeps the others'.
 """
 
 from __future__ import annotations
@@ -81,6 +82,12 @@ MUTANTS = (
            'turned = rotate(padded, -phi)', 'turned = rotate(padded, phi)'),
     Mutant("AIN's map turned back the wrong way", "test_peers", "baselines/ain.py",
            'GRASPABLE : GRASPABLE + 1], phi)', 'GRASPABLE : GRASPABLE + 1], -phi)'),
+    Mutant("greedy grasps anywhere, not on parts", "test_aspn", "fagl_bench/learning/agent.py",
+           'allowed = narrowed(allowed, obs.part_cells())', 'allowed = allowed'),
+    Mutant("the retry memory ignored when greedy", "test_protocol", "fagl_bench/learning/agent.py",
+           'allowed = narrowed(allowed, ~self.memory.blocked(q.shape[1:]))', 'allowed = allowed'),
+    Mutant("a published network's weights unread", "test_networks", "fagl_bench/protocol/train.py",
+           '        networks.load_into(network, method)\n', '        pass\n'),
     Mutant("captures read as BGR", "test_captures", "fagl_bench/captures.py",
            'cv2.cvtColor(image[..., :3], cv2.COLOR_BGR2RGB)', 'image[..., :3]'),
     Mutant("depth.png read at 0.1 mm always", "test_captures", "fagl_bench/captures.py",
@@ -246,11 +253,22 @@ def main() -> int:
     caught = sum(row[3] == "caught" for row in table)
     print(f"{caught} of {len(table)} mutants caught")
     if args.out:
-        with open(args.out, "w", newline="") as out:
-            writer = csv.writer(out)
-            writer.writerow(["mutant", "file", "line", "result", "seconds", "detail"])
-            writer.writerows(table)
+        write_table(args.out, table)
     return 0 if caught == len(table) else 1
+
+
+def write_table(path: Path, table: list[tuple]) -> None:
+    """The table as CSV, in the order MUTANTS defines; rows of mutants not run this time (--only,
+    --shard) are kept from the table already there, so it holds each mutant's last run."""
+    rows = {row[0]: list(row) for row in table}
+    if path.exists():
+        with open(path, newline="") as old:
+            kept = {r[0]: r for r in list(csv.reader(old))[1:]}
+        rows = {**kept, **rows}
+    with open(path, "w", newline="") as out:
+        writer = csv.writer(out)
+        writer.writerow(["mutant", "file", "line", "result", "seconds", "detail"])
+        writer.writerows(rows[m.name] for m in MUTANTS if m.name in rows)
 
 
 if __name__ == "__main__":
