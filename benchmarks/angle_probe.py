@@ -78,7 +78,9 @@ def main() -> None:
             if name == "fcgqcnn":  # 16 angle bins over 180 deg and its own depths: not this probe's grasps
                 print(f"  {item:10s} not probed (its grasps choose their depth and span 180 deg)")
                 continue
-            config = TrainConfig(name, args.profile, seed=int(seed), overrides={"angles": angles[0]} if angles else {})
+            config = TrainConfig.of(
+                name, args.profile, seed=int(seed), overrides={"angles": angles[0]} if angles else {}
+            )
             try:
                 method = load_trained(args.results, config)
             except Exception as exc:  # a checkpoint not trained yet: say so and go on

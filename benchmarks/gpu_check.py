@@ -38,7 +38,7 @@ def main() -> None:
         raise SystemExit(f"error: {exc}") from None
     name = torch.cuda.get_device_name(0) if device == "cuda" else "cpu"
     print(f"torch {torch.__version__}, device {device} ({name})")
-    config = TrainConfig("fagl", "quick", stage="blocks", grasps=args.grasps, net=args.net, checkpoint_every=10**6)
+    config = TrainConfig.of("fagl", "quick", stage="blocks", grasps=args.grasps, net=args.net, checkpoint_every=10**6)
     with tempfile.TemporaryDirectory() as results:
         start = time.perf_counter()
         result = train(config, Path(results), device=device)

@@ -25,7 +25,7 @@ from fagl_bench.protocol.train import load_trained
 
 
 def rows_for(results: Path, config: EvalConfig, on_parts: bool) -> pd.DataFrame:
-    method = load_trained(results, config.train_config())
+    method = load_trained(results, config.training)
     if not hasattr(method.config, "grasp_on_parts"):
         raise SystemExit(f"'{config.method}' has no grasp-space switch (only the methods that explore do)")
     method.config = replace(method.config, grasp_on_parts=on_parts)
@@ -50,7 +50,7 @@ def main() -> None:
     for on_parts, name in ((True, "part cells"), (False, "workspace")):
         pooled = []
         for seed in (int(s) for s in args.seeds.split(",")):
-            config = EvalConfig(args.method, args.scenario, attempts=args.attempts, seed=seed, profile=args.profile)
+            config = EvalConfig.of(args.method, args.scenario, attempts=args.attempts, seed=seed, profile=args.profile)
             rows = rows_for(args.results, config, on_parts)
             pooled.append(rows)
             print(summary(name, str(seed), rows))

@@ -48,7 +48,7 @@ def main() -> None:
     print(f"updates/s (batch 16, bf16 autocast): {n / (time.perf_counter() - start):.2f}")
 
     with tempfile.TemporaryDirectory() as results:
-        config = TrainConfig(profile="smoke", grasps=args.grasps // 2, net=args.net, checkpoint_every=10**6)
+        config = TrainConfig.of(profile="smoke", grasps=args.grasps // 2, net=args.net, checkpoint_every=10**6)
         result = train(config, results)
         print(f"training grasps/s (act + RSS + record + update): {result.grasps / result.wall_s:.2f}")
 

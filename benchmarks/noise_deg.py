@@ -36,7 +36,7 @@ def main() -> None:
         for seed in range(args.seeds):
             for method in REFERENCES:
                 for scenario in SCENARIOS:
-                    config = EvalConfig(method, scenario, attempts=args.attempts, seed=seed, camera_noise=model)
+                    config = EvalConfig.of(method, scenario, attempts=args.attempts, seed=seed, camera_noise=model)
                     start = time.perf_counter()
                     how = Execution(workers=args.workers, captures=args.save_captures)
                     result = run_benchmark(config, args.results, how)

@@ -97,11 +97,11 @@ def main() -> None:
     for method in args.methods.split(","):
         for scenario in ("single", "scattered", "cluttered"):
             with measured(f"evaluation, {method}, {scenario}, attempts", lambda box: len(box["rows"])) as box:
-                box["rows"] = evaluate(EvalConfig(method, scenario, "seen", attempts=args.attempts))
+                box["rows"] = evaluate(EvalConfig.of(method, scenario, "seen", attempts=args.attempts))
             rows = box["rows"]
             print(f"  (decision in the rows: {sum(r['decide_s'] for r in rows) / len(rows) * 1000:.1f} ms)")
     if args.grasps:
-        config = TrainConfig("fagl", "quick", stage="blocks", grasps=args.grasps, checkpoint_every=10**6)
+        config = TrainConfig.of("fagl", "quick", stage="blocks", grasps=args.grasps, checkpoint_every=10**6)
         label = "training, fagl lite, blocks, grasps"
         with tempfile.TemporaryDirectory() as results, measured(label, lambda b: b["n"]) as box:
             box["n"] = train(config, results).grasps

@@ -30,7 +30,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        config = EvalConfig("oracle", "cluttered", attempts=args.attempts)
+        config = EvalConfig.of("oracle", "cluttered", attempts=args.attempts)
         run = run_benchmark(config, Path(tmp), Execution(captures=True))
         folders = sorted((run.folder / "captures").iterdir())
         parts = {"read": [], "project": [], "median": [], "measure": [], "assess (all)": []}

@@ -36,7 +36,7 @@ def main() -> None:
     parser.add_argument("--attempts", type=int, default=240)
     parser.add_argument("--no-ray", action="store_true")
     args = parser.parse_args()
-    config = EvalConfig(args.method, args.scenario, attempts=args.attempts)
+    config = EvalConfig.of(args.method, args.scenario, attempts=args.attempts)
     runs = [("1 worker (in process)", 1, None), ("2 workers (processes)", 2, None)]
     if not args.no_ray:
         runs.append(("Ray, 2 local workers", 2, "local"))

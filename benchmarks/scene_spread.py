@@ -45,7 +45,7 @@ def describe(name: str, rows: pd.DataFrame, wall_s: float) -> str:
 def capped(config: EvalConfig, cap: int) -> tuple[pd.DataFrame, list[float]]:
     """The run's rows with at most `cap` attempts a scene, and the seconds elapsed at each."""
     with tempfile.TemporaryDirectory() as empty:  # no checkpoint: the published network
-        runner = SceneRunner(config, load_trained(Path(empty), config.train_config()))
+        runner = SceneRunner(config, load_trained(Path(empty), config.training))
     begun, times = time.perf_counter(), []
 
     def timed(seed):
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--objects", default="seen")
     args = parser.parse_args()
     for method in args.method or ["fagl", "ain"]:
-        config = EvalConfig(method, "cluttered", args.objects, attempts=args.attempts, profile="quick")
+        config = EvalConfig.of(method, "cluttered", args.objects, attempts=args.attempts, profile="quick")
         shipped = stored_rows(STUDY)
         shipped = shipped[(shipped["run_id"] == config.run_id)]
         if shipped.empty:

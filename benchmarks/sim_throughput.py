@@ -29,7 +29,7 @@ def main() -> None:
     )
     for name in SCENARIOS:
         start = time.perf_counter()
-        rows = evaluate(EvalConfig(args.method, name, args.objects, attempts=args.attempts))
+        rows = evaluate(EvalConfig.of(args.method, name, args.objects, attempts=args.attempts))
         wall = time.perf_counter() - start
         physics = sum(r["physics_s"] for r in rows)
         render = sum(r["render_s"] for r in rows)

@@ -34,7 +34,7 @@ def _train(memory: bool, profile: str, seed: int, out: str) -> str:
         return method
 
     profiles.TrainConfig.build = with_memory
-    config = profiles.TrainConfig("fagl", profile, seed=seed)
+    config = profiles.TrainConfig.of("fagl", profile, seed=seed)
     folder = Path(out) / ("memory" if memory else "plain")
     train(config, folder)
     return str(checkpoint_dir(folder, config) / "log.parquet")

@@ -28,7 +28,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="FC-GQ-CNN training scaling with collection workers")
     parser.add_argument("--grasps", type=int, default=100, help="grasps per stage (two stages)")
     args = parser.parse_args()
-    config = TrainConfig("fcgqcnn", "quick", grasps=args.grasps, checkpoint_every=50)
+    config = TrainConfig.of("fcgqcnn", "quick", grasps=args.grasps, checkpoint_every=50)
     print(f"fcgqcnn, {config.budget} training grasps (blocks then seen), learner on {torch.get_num_threads()} threads")
     base, reference = None, None
     for workers in (1, 2):

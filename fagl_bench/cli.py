@@ -90,7 +90,7 @@ def demo(
 
     for method in ("random", "oracle"):
         for scenario in SCENARIOS:
-            _run(EvalConfig(method, scenario, "seen", attempts), results, Execution(device="auto"))
+            _run(EvalConfig.of(method, scenario, "seen", attempts), results, Execution(device="auto"))
     table(results=results, objects="seen", fmt="rich", alpha=0.5)
 
 

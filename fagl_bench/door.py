@@ -33,18 +33,13 @@ def evaluations(method: str, scenario: str, objects: str, attempts: int, seed: i
     """One evaluation per seed from `seed` on, validated; `options` are EvalConfig's protocol fields."""
     check_seeds(seeds)
     spec = method_spec(method)
-    configs = [
-        EvalConfig(spec.name, scenario, objects, attempts, k, overrides=sets, spec=spec, **options)
+    return [
+        EvalConfig.of(spec.name, scenario, objects, attempts, k, overrides=sets, spec=spec, **options)
         for k in range(seed, seed + seeds)
     ]
-    for config in configs:
-        config.validate()
-    return configs
 
 
 def training(method: str, sets: dict, **options) -> TrainConfig:
     """The training run, validated; `options` are TrainConfig's protocol fields."""
     spec = method_spec(method)
-    config = TrainConfig(spec.name, overrides=sets, spec=spec, **options)
-    config.validate()
-    return config
+    return TrainConfig.of(spec.name, overrides=sets, spec=spec, **options)

@@ -23,19 +23,18 @@ def grasp_figure(config: EvalConfig, scene: int, results: Path, out: Path) -> Pa
     """The paper's Fig. 5 for any method: its first grasp on a fixed evaluation scene, as the
     evaluation would make it (the method is told the scene began), executed in a fresh world; a
     learned one from its checkpoint in `results`, else from the published network of the run."""
-    config.validate()
     seeds = eval_seeds(load_scenario(config.scenario))
     if not 0 <= scene < len(seeds):
         raise FaglError(f"--scene must lie in 0..{len(seeds) - 1} for '{config.scenario}', got {scene}")
     trained = None
     if config.learned:
-        trained_here = has_checkpoint(results, config.train_config())
-        if not trained_here and published_source(results, config.train_config()) is None:
+        trained_here = has_checkpoint(results, config.training)
+        if not trained_here and published_source(results, config.training) is None:
             raise FaglError(
                 f"no trained {config.label} in {results} and none published: "
                 f"run `fagl-bench train --method {config.method}` first"
             )
-        trained = load_trained(results, config.train_config())
+        trained = load_trained(results, config.training)
     runner = SceneRunner(config, trained)
     try:
         seed = seeds[scene]

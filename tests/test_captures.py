@@ -35,7 +35,7 @@ def saved(tmp_path_factory) -> dict[str, tuple[Path, pd.DataFrame]]:
     root = tmp_path_factory.mktemp("captures")
     out = {}
     for scenario in ("scattered", "cluttered"):
-        result = run_benchmark(EvalConfig("oracle", scenario, attempts=2), root, Execution(captures=True))
+        result = run_benchmark(EvalConfig.of("oracle", scenario, attempts=2), root, Execution(captures=True))
         out[scenario] = (result.folder / "captures", result.rows)
     return out
 
@@ -57,10 +57,10 @@ def test_quality_on_saved_captures_gives_the_rows_deg_exactly(saved, scenario):
 
 def test_saving_captures_leaves_the_rows_as_they_are(saved, tmp_path):
     _, rows = saved["cluttered"]
-    plain = run_benchmark(EvalConfig("oracle", "cluttered", attempts=2), tmp_path).rows
+    plain = run_benchmark(EvalConfig.of("oracle", "cluttered", attempts=2), tmp_path).rows
     timing = ["decide_s", "physics_s", "render_s", "total_s"]
     pd.testing.assert_frame_equal(plain.drop(columns=timing), rows.drop(columns=timing))
-    assert not (run_benchmark(EvalConfig("oracle", "cluttered", attempts=2), tmp_path).folder / "captures").exists()
+    assert not (run_benchmark(EvalConfig.of("oracle", "cluttered", attempts=2), tmp_path).folder / "captures").exists()
 
 
 def test_quality_json_and_picture(saved, tmp_path):

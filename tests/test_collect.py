@@ -14,7 +14,7 @@ from fagl_bench.protocol.runs import TrainConfig
 from fagl_bench.protocol.train import train
 
 # 6 blocks + 6 seen grasps: both stages, so the hand-over between stages is covered too
-CONFIG = TrainConfig("fcgqcnn", "smoke", grasps=6, checkpoint_every=4)
+CONFIG = TrainConfig.of("fcgqcnn", "smoke", grasps=6, checkpoint_every=4)
 
 
 def final_state(results):
@@ -75,6 +75,6 @@ def test_a_resume_in_the_middle_of_a_scene_trains_the_uninterrupted_network(seri
 
 def test_methods_that_learn_from_their_own_grasps_refuse_training_workers(tmp_path):
     with pytest.raises(FaglError, match="learns from its own grasps"):
-        train(TrainConfig("fagl", "smoke", grasps=2), tmp_path, workers=2)
+        train(TrainConfig.of("fagl", "smoke", grasps=2), tmp_path, workers=2)
     with pytest.raises(FaglError, match="at least 1"):
         train(CONFIG, tmp_path, workers=0)

@@ -33,23 +33,23 @@ def test_rgb_inputs_feed_ranet_no_depth():
 def test_binary_feedback_labels_success_alone():
     grid = [(v["inputs"], v["feedback"]) for v in variants(component_grid(method_spec("fagl"), ["feedback", "inputs"]))]
     assert grid == [("rgbd", "adg"), ("rgbd", "binary"), ("rgb", "adg"), ("rgb", "binary")]  # FAGL's first
-    adg = TrainConfig("fagl", "smoke").build()
-    binary = TrainConfig("fagl", "smoke", overrides={"feedback": "binary"}).build()
+    adg = TrainConfig.of("fagl", "smoke").build()
+    binary = TrainConfig.of("fagl", "smoke", overrides={"feedback": "binary"}).build()
     clean, sloppy = make_attempt(True, deg_union=0.0), make_attempt(True, deg_union=0.8)
     assert adg.label(clean) == 2.0 and adg.label(sloppy) == 0.5  # Eq. 9
     assert binary.label(clean) == binary.label(sloppy) == 1.0 and binary.label(make_attempt(False)) == 0.0
 
 
 def test_components_are_fagls_alone_and_named_in_ids_and_labels():
-    assert TrainConfig("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # unchanged as published
-    both = TrainConfig("fagl", overrides={"feedback": "binary", "inputs": "rgb"})  # named in FAGL's order
+    assert TrainConfig.of("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # unchanged as published
+    both = TrainConfig.of("fagl", overrides={"feedback": "binary", "inputs": "rgb"})  # named in FAGL's order
     assert both.run_id == "fagl__quick__lite__delta1__parts__rgb__binary__seed0"
-    assert EvalConfig("fagl", "single", overrides={"inputs": "rgb"}).label == "fagl-lite-quick-d1-rgb"
-    assert EvalConfig("fagl", "single", overrides={"inputs": "rgbd"}).overrides == ()  # a default names nothing
+    assert EvalConfig.of("fagl", "single", overrides={"inputs": "rgb"}).label == "fagl-lite-quick-d1-rgb"
+    assert EvalConfig.of("fagl", "single", overrides={"inputs": "rgbd"}).overrides == ()  # a default names nothing
     with pytest.raises(FaglError, match="'aspn' has no field 'feedback'"):
-        TrainConfig("aspn", overrides={"feedback": "binary"})
+        TrainConfig.of("aspn", overrides={"feedback": "binary"})
     with pytest.raises(FaglError, match=re.escape("inputs=depth: expected rgbd|rgb")):
-        TrainConfig("fagl", overrides={"inputs": "depth"})
+        TrainConfig.of("fagl", overrides={"inputs": "depth"})
     with pytest.raises(FaglError, match="unknown --component"):
         component_grid(method_spec("fagl"), ["depth"])
 
@@ -142,13 +142,13 @@ def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_cha
     old = _fagl_rows(1.0, [9, 8, 9])  # no `angles` column: written before the control existed
     turned = _fagl_rows(1.0, [3, 2, 3]).assign(angles="turned", label="fagl-lite-quick-d1-turned")
     rows = pd.concat([old, turned], ignore_index=True)
-    table = field_effects(rows, EvalConfig("fagl", "single"), grid, "component").set_index("component")
+    table = field_effects(rows, EvalConfig.of("fagl", "single"), grid, "component").set_index("component")
     assert table.loc["angles: channels - turned", "GSR"] == pytest.approx(26 / 30 - 8 / 30)
     assert table.loc["angles: channels - turned", "GSR verdict"] == "better"
     assert "inputs: rgbd - rgb" not in table.index  # no rgb rows: nothing to compare
     assert published(rows).sum() == len(old)  # Tables I-III read FAGL as published only
     assert paper_label("fagl-lite-quick-d1-turned") is None
     with pytest.raises(FaglError, match=re.escape("angles=sideways: expected channels|turned")):
-        TrainConfig("fagl", overrides={"angles": "sideways"})
+        TrainConfig.of("fagl", overrides={"angles": "sideways"})
     with pytest.raises(FaglError, match="'vgl' has no field 'angles'"):
-        EvalConfig("vgl", "single", overrides={"angles": "turned"})
+        EvalConfig.of("vgl", "single", overrides={"angles": "turned"})

@@ -147,7 +147,7 @@ def test_rows_carry_every_deg_and_the_truth(tmp_path):
     from fagl_bench.protocol.runs import EvalConfig
     from fagl_bench.protocol.store import ResultStore
 
-    config = EvalConfig("oracle", "scattered", attempts=3)
+    config = EvalConfig.of("oracle", "scattered", attempts=3)
     run_benchmark(config, tmp_path)
     rows = ResultStore.open(tmp_path).read_rows(config.run_id)
     assert {f"deg_{n.replace('-', '_')}" for n in DEG_NORMS} | {"mu_min", "grasped_moved_mm"} <= set(rows)

@@ -39,7 +39,7 @@ def test_auto_picks_the_cpu_and_cuda_without_a_gpu_is_one_line(tmp_path):
 
 
 def test_a_checkpoint_records_its_device_and_loads_on_the_cpu(tmp_path):
-    config = TrainConfig("aspn", "smoke", stage="blocks", grasps=2)
+    config = TrainConfig.of("aspn", "smoke", stage="blocks", grasps=2)
     train(config, tmp_path, device="auto")
     meta = load_checkpoint(final_checkpoint(tmp_path, config))["meta"]
     assert meta["device"] == resolve_device("auto")

@@ -23,7 +23,7 @@ from tests.helpers import make_attempt
 
 from .test_cli import assert_one_line_error
 
-SMOKE = TrainConfig(profile="smoke", grasps=10, checkpoint_every=5)  # 10 blocks + 10 seen grasps
+SMOKE = TrainConfig.of(profile="smoke", grasps=10, checkpoint_every=5)  # 10 blocks + 10 seen grasps
 
 
 @pytest.fixture(scope="module")
@@ -146,7 +146,7 @@ def test_a_corrupt_checkpoint_gets_a_clear_error(tmp_path):
     from fagl_bench.protocol.store import ResultStore
 
     ResultStore.open(tmp_path)
-    config = TrainConfig(profile="smoke")
+    config = TrainConfig.of(profile="smoke")
     path = final_checkpoint(tmp_path, config)
     path.parent.mkdir(parents=True)
     path.write_bytes(b"\x00" * 64)

@@ -33,7 +33,7 @@ def invoke(*args: str):
 def test_two_writers_of_one_run_leave_the_planned_rows_and_one_lock_message(tmp_path):
     args = ["run", "--method", "random", "--scenario", "scattered", "--attempts", "40", "--results", str(tmp_path)]
     first = subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    pid_file = tmp_path / "runs" / EvalConfig("random", "scattered").run_id / ".lock.pid"
+    pid_file = tmp_path / "runs" / EvalConfig.of("random", "scattered").run_id / ".lock.pid"
     deadline = time.monotonic() + 60
     while not pid_file.exists() and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -44,13 +44,13 @@ def test_two_writers_of_one_run_leave_the_planned_rows_and_one_lock_message(tmp_
     assert second.returncode == 1 and len(lines) == 1, lines
     assert lines[0].startswith("error: run random__scattered") and f"process {first.pid}" in lines[0]
     assert waiter.returncode == 0 and "already stored" in waiter.stdout  # it waited, then found the run done
-    rows = ResultStore.open(tmp_path).read_rows(EvalConfig("random", "scattered").run_id)
+    rows = ResultStore.open(tmp_path).read_rows(EvalConfig.of("random", "scattered").run_id)
     assert len(rows) == 40 and rows["attempt"].tolist() == list(range(40))
     assert not pid_file.exists()
 
 
 def test_the_lock_of_a_writer_killed_while_holding_it_is_taken_over(tmp_path):
-    config = EvalConfig("random", "single", attempts=2)
+    config = EvalConfig.of("random", "single", attempts=2)
     store = ResultStore.open(tmp_path)
     holder = (
         "import sys, time\nfrom fagl_bench.protocol.store import ResultStore\n"
@@ -81,14 +81,14 @@ def test_a_checkpoint_of_another_version_is_refused(tmp_path):
     from fagl_bench.protocol.runs import TrainConfig
     from fagl_bench.protocol.train import load_trained
 
-    config = TrainConfig("aspn", "smoke", stage="blocks", grasps=2)
+    config = TrainConfig.of("aspn", "smoke", stage="blocks", grasps=2)
     config.build().save(final_checkpoint(tmp_path, config), {"train_config": __import__("dataclasses").asdict(config)})
     with pytest.raises(FaglError, match="written by fagl-bench before 0.3.0"):
         load_trained(tmp_path, config)
 
 
 def test_a_truncated_rows_file_is_one_line_in_run_and_left_out_of_the_table(tmp_path):
-    good, bad = EvalConfig("random", "single", attempts=2), EvalConfig("random", "scattered", attempts=2)
+    good, bad = EvalConfig.of("random", "single", attempts=2), EvalConfig.of("random", "scattered", attempts=2)
     for config in (good, bad):
         run_benchmark(config, tmp_path)
     path = ResultStore.open(tmp_path).run_dir(bad.run_id) / "attempts.parquet"
@@ -106,7 +106,7 @@ def test_a_truncated_rows_file_is_one_line_in_run_and_left_out_of_the_table(tmp_
 
 
 def test_a_damaged_manifest_is_one_line(tmp_path):
-    config = EvalConfig("random", "single", attempts=2)
+    config = EvalConfig.of("random", "single", attempts=2)
     run_benchmark(config, tmp_path)
     (ResultStore.open(tmp_path).run_dir(config.run_id) / "manifest.json").write_text('{"version": ')
     result = invoke("run", "--method", "random", "--attempts", "2", "--results", str(tmp_path))
@@ -134,7 +134,7 @@ def test_an_unwritable_results_folder_is_one_line(tmp_path):
 
 
 def test_a_table_of_a_set_with_no_runs_names_the_sets_there_are(tmp_path):
-    run_benchmark(EvalConfig("random", "single", "unseen", attempts=2), tmp_path)
+    run_benchmark(EvalConfig.of("random", "single", "unseen", attempts=2), tmp_path)
     assert_one_line_error(invoke("table", "--results", str(tmp_path)), "it holds runs of 'unseen'")
 
 
@@ -146,7 +146,7 @@ def test_a_training_writes_tensorboard_scalars_that_read_back(tmp_path):
     from fagl_bench.protocol.runs import TrainConfig
     from fagl_bench.protocol.train import train
 
-    config = TrainConfig("fcgqcnn", "smoke", stage="blocks", grasps=4, checkpoint_every=2)
+    config = TrainConfig.of("fcgqcnn", "smoke", stage="blocks", grasps=4, checkpoint_every=2)
     result = train(config, tmp_path)
     events = EventAccumulator(str(checkpoint_dir(tmp_path, config)))
     events.Reload()
@@ -163,7 +163,7 @@ def test_a_truncated_final_checkpoint_is_caught_by_train_and_reproduce_and_force
 
     args = ["--method", "aspn", "--profile", "smoke", "--results", str(tmp_path)]
     assert invoke("train", *args, "--grasps", "2", "--stage", "blocks").exit_code == 0
-    final = final_checkpoint(tmp_path, TrainConfig("aspn", "smoke", stage="blocks", grasps=2))
+    final = final_checkpoint(tmp_path, TrainConfig.of("aspn", "smoke", stage="blocks", grasps=2))
     whole = final.read_bytes()
     final.write_bytes(whole[: len(whole) // 2])  # a copy cut short
     damaged = invoke("train", *args, "--grasps", "2", "--stage", "blocks")
@@ -174,7 +174,7 @@ def test_a_truncated_final_checkpoint_is_caught_by_train_and_reproduce_and_force
     assert final.stat().st_size > len(whole) // 2 and "already trained" not in retrained.output
 
     sealed, current = final.with_name("final.pt.sha256").read_text(), final.read_bytes()
-    study = TrainConfig("aspn", "smoke")  # the study's own training of the same method
+    study = TrainConfig.of("aspn", "smoke")  # the study's own training of the same method
     final = final_checkpoint(tmp_path, study)
     final.parent.mkdir(parents=True, exist_ok=True)
     final.write_bytes(current[:-1] + bytes([current[-1] ^ 1]))  # the right size, one bit flipped

@@ -83,22 +83,22 @@ def test_run_ids_spell_out_short_overrides_and_hash_long_ones():
 def test_the_fields_the_harness_sets_are_refused_with_the_option_that_sets_them():
     for path, option in PROTOCOL_FIELDS.items():
         with pytest.raises(FaglError, match=f"'{path}' is set by {option.split(' ')[0]}"):
-            TrainConfig("vgl", overrides={path: "1"})
+            TrainConfig.of("vgl", overrides={path: "1"})
     # FC-GQ-CNN does not explore on the profile's schedule: its epsilon_decay is its own
-    assert TrainConfig("fcgqcnn", overrides={"epsilon_decay": "0.99"}).method_config.epsilon_decay == 0.99
+    assert TrainConfig.of("fcgqcnn", overrides={"epsilon_decay": "0.99"}).method_config.epsilon_decay == 0.99
     with pytest.raises(FaglError, match="'net' is set by --net"):
-        TrainConfig("fcgqcnn", overrides={"net": "paper"})
+        TrainConfig.of("fcgqcnn", overrides={"net": "paper"})
     with pytest.raises(FaglError, match="'oracle' does not learn"):
-        EvalConfig("oracle", "single", overrides={"lr": "1"})
+        EvalConfig.of("oracle", "single", overrides={"lr": "1"})
 
 
 def test_a_nested_field_reaches_the_method_config():
-    config = TrainConfig("fagl", "smoke", overrides={"dqn.lr": "3e-4", "delta": "0.5"})
+    config = TrainConfig.of("fagl", "smoke", overrides={"dqn.lr": "3e-4", "delta": "0.5"})
     assert config.method_config.dqn.lr == 3e-4 and config.method_config.delta == 0.5
     assert config.method_config.dqn.batch == 16  # the rest stays
     assert config.run_id == "fagl__smoke__lite__delta0.5__parts__dqn.lr=0.0003__seed0"
     with pytest.raises(FaglError, match="delta must be a positive number"):  # the config's own check
-        TrainConfig("fagl", overrides={"delta": "-1"}).validate()
+        TrainConfig.of("fagl", overrides={"delta": "-1"})
 
 
 def test_set_on_the_command_line_names_bad_input_in_one_line(registered, tmp_path):  # noqa: F811
@@ -170,7 +170,7 @@ def test_fagls_variants_get_the_config_they_were_built_with_before_fields(switch
     from fagl_bench.fagl import FaglConfig
 
     as_before = FaglConfig(net="lite", epsilon_decay=0.997, grasp_on_parts=True, **switched)  # 0.5.0's make_config
-    assert TrainConfig("fagl", "quick", overrides=switched).method_config == as_before
+    assert TrainConfig.of("fagl", "quick", overrides=switched).method_config == as_before
 
 
 def test_fagls_named_choices_and_counts_are_checked_at_the_door():
@@ -181,13 +181,13 @@ def test_fagls_named_choices_and_counts_are_checked_at_the_door():
         ({"dqn.tau": "0"}, "dqn.tau must be at least 1, got 0"),
     ):
         with pytest.raises(FaglError, match=message.replace("|", r"\|")):
-            TrainConfig("fagl", overrides=given).validate()
+            TrainConfig.of("fagl", overrides=given)
     with pytest.raises(FaglError, match="finite float"):
-        TrainConfig("fagl", overrides={"delta": float("inf")})
+        TrainConfig.of("fagl", overrides={"delta": float("inf")})
 
 
 def test_floats_that_g_would_round_keep_every_digit_in_the_run_id():
-    a = TrainConfig("vgl", overrides={"lr": 0.00031234567}).run_id
-    b = TrainConfig("vgl", overrides={"lr": 0.00031234568}).run_id
+    a = TrainConfig.of("vgl", overrides={"lr": 0.00031234567}).run_id
+    b = TrainConfig.of("vgl", overrides={"lr": 0.00031234568}).run_id
     assert a != b and "lr=0.00031234567__" in a
-    assert "lr=0.0003__" in TrainConfig("vgl", overrides={"lr": 3e-4}).run_id
+    assert "lr=0.0003__" in TrainConfig.of("vgl", overrides={"lr": 3e-4}).run_id

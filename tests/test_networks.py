@@ -30,8 +30,8 @@ ATTEMPTS = {"fagl": 3, "fcgqcnn": 2}  # FC-GQ-CNN's decisions take seconds each
 # a DQN learner (online net channels-last, target net copied) and a crop classifier
 # (FAGL with a replay batch of 2, so its 4 grasps make 3 updates: its weights are not its initial ones)
 TRAININGS = {
-    "fagl": TrainConfig("fagl", "smoke", grasps=2, overrides={"dqn.batch": 2}),
-    "fcgqcnn": TrainConfig("fcgqcnn", "smoke", grasps=6),
+    "fagl": TrainConfig.of("fagl", "smoke", grasps=2, overrides={"dqn.batch": 2}),
+    "fcgqcnn": TrainConfig.of("fcgqcnn", "smoke", grasps=6),
 }
 
 
@@ -81,7 +81,7 @@ def test_a_published_network_gives_the_rows_of_its_own_checkpoint(trained, studi
     own, _ = trained
     train_config = TRAININGS[method]
     # the run evaluated is the one trained: same run id through the evaluation's training config
-    config = _with_grasps(EvalConfig(method, "single", attempts=ATTEMPTS[method], profile="smoke"), train_config)
+    config = _with_grasps(EvalConfig.of(method, "single", attempts=ATTEMPTS[method], profile="smoke"), train_config)
     from_checkpoint = run_benchmark(config, own)
     fresh = tmp_path / "fresh"
     from_network = run_benchmark(config, fresh)
@@ -102,17 +102,8 @@ def test_a_published_network_gives_the_rows_of_its_own_checkpoint(trained, studi
 
 def _with_grasps(config: EvalConfig, train_config: TrainConfig) -> EvalConfig:
     """The evaluation of a training with a --grasps budget: the CLI has no such evaluation, so the
-    tests point the evaluation's training config at it."""
-
-    class Evaluating(EvalConfig):
-        def train_config(self):
-            return train_config
-
-    c, sets = config, dict(train_config.overrides)
-    return Evaluating(
-        c.method, c.scenario, attempts=c.attempts, profile=c.profile, camera_noise=c.camera_noise, overrides=sets,
-        success=c.success, train_success=c.train_success,
-    )  # fmt: skip
+    tests compose one of that training."""
+    return dataclasses.replace(config, training=train_config)
 
 
 def test_a_card_holds_the_run_its_training_and_the_seal(studies):
@@ -144,9 +135,9 @@ def test_networks_lists_what_is_published(studies):
 def test_a_network_is_found_only_for_its_exact_training(studies):
     config = TRAININGS["fcgqcnn"]
     assert networks.find(config).run_id == config.run_id
-    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, checkpoint_every=7)) is not None  # not the run
-    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, seed=1)) is None
-    assert networks.find(TrainConfig("fcgqcnn", "smoke", grasps=6, success="paper")) is None
+    assert networks.find(TrainConfig.of("fcgqcnn", "smoke", grasps=6, checkpoint_every=7)) is not None  # not the run
+    assert networks.find(TrainConfig.of("fcgqcnn", "smoke", grasps=6, seed=1)) is None
+    assert networks.find(TrainConfig.of("fcgqcnn", "smoke", grasps=6, success="paper")) is None
     card = weights_file(studies, "fcgqcnn").with_suffix(".json")
     data = json.loads(card.read_text())
     card.write_text(json.dumps({**data, "version": "0.0.1"}))  # another result version: its rows would not be ours
@@ -198,7 +189,7 @@ def test_a_tampered_or_truncated_network_is_refused_in_one_line(studies, tmp_pat
         networks.read_weights(network)
     # through the command line, for a run the CLI can name (the smoke profile's own budget): one
     # line, before anything is said of evaluating it, and nothing trained or stored
-    _publish_as(path, TrainConfig("fagl", "smoke"))
+    _publish_as(path, TrainConfig.of("fagl", "smoke"))
     results = tmp_path / "r"
     assert_one_line_error(invoke(*CLI_RUN, "--results", results), f"is damaged ({len(data) - 100} bytes")
     assert not (results / "checkpoints").exists() and not (results / "runs").exists()
@@ -218,7 +209,7 @@ def _publish_as(path, config: TrainConfig) -> None:
 
 
 def test_run_says_which_network_it_evaluates(studies, tmp_path):
-    config = TrainConfig("fagl", "smoke")
+    config = TrainConfig.of("fagl", "smoke")
     _publish_as(weights_file(studies, "fagl"), config)
     results = tmp_path / "r"
     result = invoke(*CLI_RUN, "--results", results)
@@ -232,7 +223,7 @@ def test_run_says_which_network_it_evaluates(studies, tmp_path):
 
 def test_retrain_trains_its_own_where_a_network_is_published(studies, tmp_path):
     train_config = TRAININGS["fagl"]
-    config = _with_grasps(EvalConfig("fagl", "single", attempts=1, profile="smoke"), train_config)
+    config = _with_grasps(EvalConfig.of("fagl", "single", attempts=1, profile="smoke"), train_config)
     result = run_benchmark(config, tmp_path, Execution(retrain=True))
     assert (tmp_path / "checkpoints" / train_config.run_id / "final.pt").exists()
     assert json.loads((result.folder / "manifest.json").read_text())["network"] == {"source": "checkpoint"}
@@ -248,7 +239,7 @@ def test_a_published_network_is_never_replaced(trained, studies):
 
 def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
     train_config = TRAININGS["fagl"]
-    config = EvalConfig("fagl", "single", attempts=1, profile="smoke", camera_noise="kinect")
+    config = EvalConfig.of("fagl", "single", attempts=1, profile="smoke", camera_noise="kinect")
     result = run_benchmark(_with_grasps(config, train_config), tmp_path)
     network = json.loads((result.folder / "manifest.json").read_text())["network"]
     assert network["source"] == "published" and network["run_id"] == train_config.run_id  # the clean training
@@ -257,8 +248,8 @@ def test_a_published_network_under_another_camera_says_so(studies, tmp_path):
 
 def test_a_strict_network_scored_under_the_papers_rule_is_a_run_of_its_own_that_says_so(studies, tmp_path):
     train_config = TRAININGS["fagl"]  # published, trained under the strict rule
-    config = EvalConfig("fagl", "single", attempts=1, profile="smoke", success="paper", train_success="strict")
-    assert config.train_config().success == "strict" and config.label == "fagl-lite-smoke-d1^paper"
+    config = EvalConfig.of("fagl", "single", attempts=1, profile="smoke", success="paper", train_success="strict")
+    assert config.training.success == "strict" and config.label == "fagl-lite-smoke-d1^paper"
     config = _with_grasps(config, train_config)
     result = run_benchmark(config, tmp_path)
     network = json.loads((result.folder / "manifest.json").read_text())["network"]
@@ -293,14 +284,14 @@ def _trained_run(config: dict) -> str | None:
     """The training run id an evaluation's manifest config names (None for a method that does not learn)."""
     fields = ("method", "scenario", "objects", "attempts", "seed", "deg_norm", "profile", "net", "explore", "success")
     try:
-        evaluation = EvalConfig(
+        evaluation = EvalConfig.of(
             **{k: config[k] for k in fields},
             overrides=tuple(tuple(p) for p in config.get("overrides", ())),
             train_noise=config.get("train_noise", "none"),
         )
     except FaglError:  # a plugin method not installed here
         return None
-    return evaluation.train_config().run_id if evaluation.learned else None
+    return evaluation.training.run_id if evaluation.learned else None
 
 
 @pytest.mark.parametrize("study", sorted({n.study for n in PUBLISHED}))
@@ -337,7 +328,7 @@ def test_the_main_job_on_a_fresh_folder_gives_the_published_rows(tmp_path):
 def test_reproduce_counts_a_published_training_as_done(studies, tmp_path):
     from fagl_bench.protocol.jobs import Job, job_done
 
-    published, other = TrainConfig("fagl", "smoke"), TrainConfig("fagl", "smoke", seed=1)
+    published, other = TrainConfig.of("fagl", "smoke"), TrainConfig.of("fagl", "smoke", seed=1)
     _publish_as(weights_file(studies, "fagl"), published)
     assert job_done(Job("train", published), tmp_path)
     assert not job_done(Job("train", other), tmp_path)  # seed 1 is not published: it trains
@@ -374,7 +365,7 @@ def test_a_run_begun_from_other_weights_is_not_resumed_from_these(trained, studi
     # a run half played from the published network, then its own training: the rows would mix
     own, _ = trained
     train_config = TRAININGS["fagl"]
-    config = _with_grasps(EvalConfig("fagl", "scattered", attempts=4, profile="smoke"), train_config)
+    config = _with_grasps(EvalConfig.of("fagl", "scattered", attempts=4, profile="smoke"), train_config)
     first = run_benchmark(config, tmp_path)
     manifest = json.loads((first.folder / "manifest.json").read_text())
     scene = int(first.rows["scene_seed"].iloc[0])

@@ -95,13 +95,13 @@ def test_draws_are_seeded_by_scene_and_frame():
 
 
 def test_the_noise_enters_ids_and_labels_only_when_there_is_one():
-    assert EvalConfig("oracle", "single").run_id == "oracle__single__seen__seed0__local-tol"
-    assert EvalConfig("oracle", "single", camera_noise="dex").run_id == "oracle@dex__single__seen__seed0__local-tol"
-    assert TrainConfig("ain").run_id == "ain__quick__lite__delta1__parts__seed0"
-    trained = EvalConfig("ain", "single", camera_noise="dex", train_noise="dex")
+    assert EvalConfig.of("oracle", "single").run_id == "oracle__single__seen__seed0__local-tol"
+    assert EvalConfig.of("oracle", "single", camera_noise="dex").run_id == "oracle@dex__single__seen__seed0__local-tol"
+    assert TrainConfig.of("ain").run_id == "ain__quick__lite__delta1__parts__seed0"
+    trained = EvalConfig.of("ain", "single", camera_noise="dex", train_noise="dex")
     assert trained.label == "ain-lite-quick-d1-dex@dex"
-    assert trained.train_config().run_id == "ain__quick__lite__delta1__parts__dex__seed0"
-    assert EvalConfig("ain", "single", camera_noise="kinect").train_config().run_id == TrainConfig("ain").run_id
+    assert trained.training.run_id == "ain__quick__lite__delta1__parts__dex__seed0"
+    assert EvalConfig.of("ain", "single", camera_noise="kinect").training.run_id == TrainConfig.of("ain").run_id
 
 
 def comparable(rows) -> pd.DataFrame:
@@ -110,9 +110,9 @@ def comparable(rows) -> pd.DataFrame:
 
 
 def test_a_noisy_run_is_reproducible_and_resumes_exactly():
-    config = EvalConfig("oracle", "scattered", attempts=10, camera_noise="trans")
+    config = EvalConfig.of("oracle", "scattered", attempts=10, camera_noise="trans")
     rows = evaluate(config)
-    clean = evaluate(EvalConfig("oracle", "scattered", attempts=10))
+    clean = evaluate(EvalConfig.of("oracle", "scattered", attempts=10))
     assert not comparable(rows)["deg_union"].equals(comparable(clean)["deg_union"])  # the frames were noisy
     first = [r for r in rows if r["scene_seed"] == rows[0]["scene_seed"]]
     assert 0 < len(first) < len(rows)
@@ -193,15 +193,15 @@ def test_a_training_through_noise_is_its_own_run_and_evaluated_by_name(tmp_path,
     from tests.test_registry import SPEC
 
     monkeypatch.setitem(REGISTRY, SPEC.name, SPEC)
-    noisy = TrainConfig("tallest", "smoke", camera_noise="dex")
+    noisy = TrainConfig.of("tallest", "smoke", camera_noise="dex")
     train(noisy, tmp_path)
     assert checkpoint_dir(tmp_path, noisy).name == "tallest__smoke__lite__delta1__parts__dex__seed0"
     meta = load_checkpoint(checkpoint_dir(tmp_path, noisy) / "final.pt")["meta"]
     assert meta["train_config"]["camera_noise"] == "dex"  # the checkpoint says which camera it learned through
-    config = EvalConfig("tallest", "single", attempts=2, profile="smoke", camera_noise="dex", train_noise="dex")
+    config = EvalConfig.of("tallest", "single", attempts=2, profile="smoke", camera_noise="dex", train_noise="dex")
     result = run_benchmark(config, tmp_path)  # finds the noisy training: nothing is trained again
     assert result.rows["label"].eq("tallest-lite-smoke-d1-dex@dex").all()
-    assert not checkpoint_dir(tmp_path, TrainConfig("tallest", "smoke")).exists()
+    assert not checkpoint_dir(tmp_path, TrainConfig.of("tallest", "smoke")).exists()
 
 
 def test_scenes_shows_the_scene_through_the_noisy_camera(tmp_path):

@@ -246,12 +246,12 @@ def test_methods_are_all_registered_with_inputs_and_feedback():
     assert REGISTRY["vgl"].inputs == "RGB-D" and REGISTRY["ain"].inputs == "RGB"
     assert REGISTRY["fcgqcnn"].inputs == "depth" and "analytic" in REGISTRY["fcgqcnn"].feedback
     with pytest.raises(FaglError, match="'vgl' has no field 'delta'"):
-        TrainConfig("vgl", "smoke", overrides={"delta": 0.5})
+        TrainConfig.of("vgl", "smoke", overrides={"delta": 0.5})
 
 
 @pytest.mark.parametrize("name", ["vgl", "ain", "fcgqcnn"])
 def test_each_peer_trains_checkpoints_and_reloads_through_the_harness(tmp_path, name):
-    config = TrainConfig(name, "smoke", stage="blocks", grasps=3, checkpoint_every=2)
+    config = TrainConfig.of(name, "smoke", stage="blocks", grasps=3, checkpoint_every=2)
     result = train(config, tmp_path)
     assert result.grasps == 3 and result.checkpoint.name == "final.pt"
     assert len(result.log) == 3 and set(result.log["stage"]) == {"blocks"}

@@ -43,7 +43,7 @@ def _into_the_corner(obs: Observation) -> Grasp:  # an empty tray corner: always
 
 @pytest.mark.parametrize("limit", [10, 3])  # 10: the protocol's own ("fails to grasp for over ten times")
 def test_a_scene_ends_after_the_failure_limit(limit):
-    runner = SceneRunner(EvalConfig("random", "scattered"))
+    runner = SceneRunner(EvalConfig.of("random", "scattered"))
     try:
         _scene(runner)
         parts = len(runner.world.parts_in_workspace())
@@ -58,7 +58,7 @@ def test_a_scene_ends_after_the_failure_limit(limit):
 
 
 def test_an_episode_stops_at_its_cap_and_when_the_scene_is_cleared():
-    runner = SceneRunner(EvalConfig("oracle", "single"))
+    runner = SceneRunner(EvalConfig.of("oracle", "single"))
     try:
         _scene(runner)
         assert len(list(Episode(runner.executor, cap=1).play(_into_the_corner))) == 1
@@ -77,7 +77,7 @@ def test_the_empty_scene_guard_stops_a_broken_scenario(monkeypatch):
     played = []
     monkeypatch.setattr(SceneRunner, "attempts", lambda self, seed, *a, **k: played.append(seed) or iter([]))
     with pytest.raises(FaglError, match="scenario 'single': 20 scenes in a row had no part"):
-        evaluate(EvalConfig("random", "single", attempts=5))
+        evaluate(EvalConfig.of("random", "single", attempts=5))
     assert len(played) == PROTOCOL.max_empty_scenes
 
 
@@ -130,7 +130,7 @@ def test_training_scenes_never_use_a_test_seed():
     seeds = [training_scene_seed(seed, index) for seed in (0, 1, 9, 10**6, 10**9) for index in (0, 1, 10**5, 10**7)]
     assert all(0 <= s < TEST_SEED_BASE for s in seeds)
     assert len({training_scene_seed(0, i) for i in range(1000)}) == 1000
-    assert min(eval_seeds(SceneRunner(EvalConfig("random", "single")).scenario)) >= TEST_SEED_BASE
+    assert min(eval_seeds(SceneRunner(EvalConfig.of("random", "single")).scenario)) >= TEST_SEED_BASE
 
 
 def test_only_a_privileged_method_is_handed_the_world(world):
@@ -140,7 +140,7 @@ def test_only_a_privileged_method_is_handed_the_world(world):
 
 
 def test_the_hw_normalization_drives_the_labels_when_asked(tmp_path):
-    rows = run_benchmark(EvalConfig("random", "scattered", attempts=4, deg_norm="hw"), tmp_path).rows
+    rows = run_benchmark(EvalConfig.of("random", "scattered", attempts=4, deg_norm="hw"), tmp_path).rows
     assert (rows["deg_norm"] == "hw").all()
     assert np.allclose(rows["adg"], 1 - rows["deg_hw"]) and not np.allclose(rows["adg"], 1 - rows["deg_union"])
     lone_nudge = make_attempt(True, deg_union=0.9, deg_hw=0.01)  # many of few foreground pixels changed
@@ -153,7 +153,7 @@ def _stored_untrained_fagl(results, delta: float = 1.0) -> TrainConfig:
     """A FAGL checkpoint as training would store it (its weights untrained: these tests are about
     the harness around a checkpoint, not about learning)."""
     ResultStore.open(results)
-    config = TrainConfig("fagl", "smoke", overrides={"delta": delta})
+    config = TrainConfig.of("fagl", "smoke", overrides={"delta": delta})
     method = config.build()
     meta = {"train_config": config.identity(), "grasps_done": config.budget, "budget": config.budget}
     meta["version"] = __version__
@@ -163,7 +163,7 @@ def _stored_untrained_fagl(results, delta: float = 1.0) -> TrainConfig:
 
 def test_a_learned_method_on_two_workers_gives_the_serial_rows(tmp_path):
     _stored_untrained_fagl(tmp_path)
-    config = EvalConfig("fagl", "scattered", attempts=6, profile="smoke")
+    config = EvalConfig.of("fagl", "scattered", attempts=6, profile="smoke")
     serial = evaluate(config, method=_load(tmp_path, config))
     parallel = run_benchmark(config, tmp_path, Execution(workers=2)).rows
     assert len(parallel) == 6
@@ -174,7 +174,7 @@ def test_a_learned_method_on_two_workers_gives_the_serial_rows(tmp_path):
 def _load(results, config: EvalConfig):
     from fagl_bench.protocol.train import load_trained
 
-    return load_trained(results, config.train_config())
+    return load_trained(results, config.training)
 
 
 def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
@@ -189,7 +189,7 @@ def test_ablate_evaluates_every_tolerance_under_the_base_c(tmp_path):
 
     rows = stored_rows(tmp_path)
     assert sorted(rows["label"].unique()) == ["fagl-lite-smoke-d1", "fagl-lite-smoke-d2"]
-    trained_under_2c = EvalConfig("fagl", "single", profile="smoke", overrides={"delta": 2.0})
+    trained_under_2c = EvalConfig.of("fagl", "single", profile="smoke", overrides={"delta": 2.0})
     assert trained_under_2c.labels.c == (0.0, 0.25, 0.5, 0.75)  # its rows: the base C, not {0, 1/2, 1, 3/2}
     for row in rows.itertuples():  # the row's label is the base C's, whatever C the model trained under
         p = getattr(row, deg_column(FeedbackConfig().deg_norm))
@@ -225,7 +225,7 @@ def test_exploration_grasps_land_on_part_cells_for_every_method_that_explores(na
     color[60:80, 140:170], depth[60:80, 140:170] = 160, 0.02  # one part: 1.2 % of the workspace
     obs = Observation(color, depth)
     for explore, on_part_share in (("parts", 1.0), ("workspace", 0.2)):
-        method = TrainConfig(name, "smoke", explore=explore).build()
+        method = TrainConfig.of(name, "smoke", explore=explore).build()
         method.config = replace(method.config, epsilon_start=1.0, epsilon_min=1.0)  # every grasp explores
         pixels = [method.act(obs, explore=True).pixel for _ in range(30)]
         share = np.mean([depth[r, c] > 0 for r, c, _ in pixels])
@@ -233,16 +233,16 @@ def test_exploration_grasps_land_on_part_cells_for_every_method_that_explores(na
 
 
 def test_the_exploration_mode_enters_run_ids_and_stays_out_of_methods_that_do_not_explore(tmp_path):
-    parts, workspace = TrainConfig("aspn", "smoke"), TrainConfig("aspn", "smoke", explore="workspace")
+    parts, workspace = TrainConfig.of("aspn", "smoke"), TrainConfig.of("aspn", "smoke", explore="workspace")
     assert parts.run_id != workspace.run_id and "__workspace__" in workspace.run_id
-    assert EvalConfig("aspn", "single", explore="workspace").label == "aspn-lite-quick-d1-workspace"
-    assert EvalConfig("aspn", "single").label == "aspn-lite-quick-d1"
-    assert "explore" not in TrainConfig("fcgqcnn").run_id and "parts" not in TrainConfig("fcgqcnn").run_id
+    assert EvalConfig.of("aspn", "single", explore="workspace").label == "aspn-lite-quick-d1-workspace"
+    assert EvalConfig.of("aspn", "single").label == "aspn-lite-quick-d1"
+    assert "explore" not in TrainConfig.of("fcgqcnn").run_id and "parts" not in TrainConfig.of("fcgqcnn").run_id
     with pytest.raises(FaglError, match="'fcgqcnn' samples its own training grasps"):
-        TrainConfig("fcgqcnn", explore="workspace").validate()
+        TrainConfig.of("fcgqcnn", explore="workspace")
     with pytest.raises(FaglError, match="unknown --explore 'table'"):
-        EvalConfig("fagl", "single", explore="table").validate()
-    manifest = run_benchmark(EvalConfig("random", "single", attempts=1), tmp_path).folder / "manifest.json"
+        EvalConfig.of("fagl", "single", explore="table")
+    manifest = run_benchmark(EvalConfig.of("random", "single", attempts=1), tmp_path).folder / "manifest.json"
     assert '"explore": "parts"' in manifest.read_text()
 
 

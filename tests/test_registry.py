@@ -78,15 +78,15 @@ def registered(monkeypatch):
 
 
 def test_a_method_registered_in_one_line_trains_evaluates_and_is_listed(registered, tmp_path):
-    result = run_benchmark(EvalConfig("tallest", "single", attempts=3, profile="smoke"), tmp_path)
+    result = run_benchmark(EvalConfig.of("tallest", "single", attempts=3, profile="smoke"), tmp_path)
     rows = result.rows
     assert len(rows) == 3 and (rows["label"] == "tallest-lite-smoke-d1").all() and (rows["profile"] == "smoke").all()
-    train_config = TrainConfig("tallest", "smoke")
+    train_config = TrainConfig.of("tallest", "smoke")
     log = pd.read_parquet(checkpoint_dir(tmp_path, train_config) / "log.parquet")
     assert len(log) == train_config.budget and set(log["stage"]) == {"blocks", "seen"}
     trained = load_trained(tmp_path, train_config)
     assert trained.config.epsilon_decay == EPSILON_DECAY["smoke"]  # its entry says it explores on schedule
-    assert TrainConfig("tallest", "quick").build().config.epsilon_decay == EPSILON_DECAY["quick"] != 0.9998
+    assert TrainConfig.of("tallest", "quick").build().config.epsilon_decay == EPSILON_DECAY["quick"] != 0.9998
     assert trained.grasps_seen == train_config.budget and np.abs(trained.value).sum() > 0
     stored = ResultStore.open(tmp_path).read_rows(result.run_id)  # what `table` will read is what ran
     assert list(stored["g"]) == list(rows["g"]) and list(stored["adg"]) == list(rows["adg"])

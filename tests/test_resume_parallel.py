@@ -30,7 +30,7 @@ def comparable(rows) -> pd.DataFrame:
 
 def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_path):
     planned = 40
-    config = EvalConfig("random", "scattered", attempts=planned)
+    config = EvalConfig.of("random", "scattered", attempts=planned)
     results = tmp_path / "results"
     command = [sys.executable, "-m", "fagl_bench", "run", "--method", "random", "--scenario", "scattered",
                "--attempts", str(planned), "--results", str(results), "--save-captures"]  # fmt: skip
@@ -60,14 +60,14 @@ def test_a_run_killed_mid_way_finishes_with_exactly_the_planned_attempts(tmp_pat
 
 
 def test_a_stored_run_with_other_settings_is_refused_not_mixed(tmp_path):
-    run_benchmark(EvalConfig("random", "single", attempts=3), tmp_path)
+    run_benchmark(EvalConfig.of("random", "single", attempts=3), tmp_path)
     with pytest.raises(FaglError, match="attempts=3"):
-        run_benchmark(EvalConfig("random", "single", attempts=5), tmp_path)
-    assert len(ResultStore.open(tmp_path).read_rows(EvalConfig("random", "single").run_id)) == 3
+        run_benchmark(EvalConfig.of("random", "single", attempts=5), tmp_path)
+    assert len(ResultStore.open(tmp_path).read_rows(EvalConfig.of("random", "single").run_id)) == 3
 
 
 def test_two_workers_give_the_serial_rows_and_frames(tmp_path):
-    config = EvalConfig("random", "scattered", attempts=14)
+    config = EvalConfig.of("random", "scattered", attempts=14)
     serial = run_benchmark(config, tmp_path / "serial", Execution(captures=True))
     parallel = run_benchmark(config, tmp_path / "parallel", Execution(workers=2, captures=True))
     assert len(parallel.rows) == 14
@@ -83,7 +83,7 @@ def test_two_workers_give_the_serial_rows_and_frames(tmp_path):
 @pytest.mark.slow  # a minute of Ray's start-up, not of the suite's code: CI runs it with the slow tests
 def test_ray_tasks_give_the_serial_rows(tmp_path):
     ray = pytest.importorskip("ray")
-    config = EvalConfig("oracle", "single", attempts=6)
+    config = EvalConfig.of("oracle", "single", attempts=6)
     serial = evaluate(config)
     try:
         rows = run_benchmark(config, tmp_path, Execution(workers=2, ray_address="local")).rows
@@ -107,7 +107,7 @@ def test_bad_worker_counts_get_one_error_line(tmp_path):
 def test_a_run_stored_by_another_version_is_refused(tmp_path):
     import json
 
-    config = EvalConfig("random", "single", attempts=2)
+    config = EvalConfig.of("random", "single", attempts=2)
     run_benchmark(config, tmp_path)
     path = tmp_path / "runs" / config.run_id / "manifest.json"
     manifest = json.loads(path.read_text())

@@ -151,7 +151,7 @@ def test_antipodal_test_accepts_the_short_side_and_rejects_the_long_side(world):
 
 
 def test_oracle_beats_random_on_single_seen_scenes():
-    rows = {m: evaluate(EvalConfig(m, "single", "seen", attempts=30)) for m in ("random", "oracle")}
+    rows = {m: evaluate(EvalConfig.of(m, "single", "seen", attempts=30)) for m in ("random", "oracle")}
     gsr = {m: np.mean([r["g"] for r in rs]) for m, rs in rows.items()}
     assert gsr["oracle"] >= 0.8
     assert gsr["oracle"] >= gsr["random"] + 0.2
@@ -161,7 +161,7 @@ def test_oracle_beats_random_on_single_seen_scenes():
 def test_cluttered_runs_complete_and_account_for_every_part(method):
     rows = []
     with World() as world:
-        evaluate(EvalConfig(method, "cluttered", "seen", attempts=30), world=world, on_attempt=rows.append)
+        evaluate(EvalConfig.of(method, "cluttered", "seen", attempts=30), world=world, on_attempt=rows.append)
     assert len(rows) == 30
     per_scene = {}
     for r in rows:
@@ -179,8 +179,8 @@ def test_cluttered_runs_complete_and_account_for_every_part(method):
 
 def test_same_seed_gives_identical_rows():
     timing = set(TIMING_COLUMNS)
-    first = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
-    second = evaluate(EvalConfig("random", "scattered", "seen", attempts=8, seed=3))
+    first = evaluate(EvalConfig.of("random", "scattered", "seen", attempts=8, seed=3))
+    second = evaluate(EvalConfig.of("random", "scattered", "seen", attempts=8, seed=3))
     strip = [pd.DataFrame(rows).drop(columns=list(timing)) for rows in (first, second)]
     assert strip[0].equals(strip[1])  # NaN (a failed grasp's grasped_moved_mm) equals NaN here
 

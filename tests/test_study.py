@@ -46,7 +46,7 @@ def stored(tmp_path_factory):
     results = tmp_path_factory.mktemp("study")
     for method in ("random", "oracle"):
         for scenario in ("single", "scattered"):
-            run_benchmark(EvalConfig(method, scenario, attempts=3), results)
+            run_benchmark(EvalConfig.of(method, scenario, attempts=3), results)
     return results
 
 
@@ -64,8 +64,10 @@ def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(
     from fagl_bench.protocol.checkpoints import has_checkpoint
     from fagl_bench.protocol.runs import TrainConfig
 
-    trainings = [jobs_mod.Job("train", TrainConfig(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")]
-    evaluation = jobs_mod.Job("evaluate", EvalConfig("random", "single", attempts=1))
+    trainings = [
+        jobs_mod.Job("train", TrainConfig.of(m, "smoke", stage="blocks", grasps=2)) for m in ("aspn", "fcgqcnn")
+    ]
+    evaluation = jobs_mod.Job("evaluate", EvalConfig.of("random", "single", attempts=1))
     executed, reports = [], []
     jobs = [trainings[0], evaluation, trainings[1]]
     execute.run_study(jobs, tmp_path, Execution(workers=2), lambda what, s: reports.append(what), executed.append)
@@ -116,7 +118,7 @@ def test_without_ablations_the_study_is_the_methods_as_published():
 
 
 def test_outputs_of_a_study_without_successes_or_fagl(tmp_path):
-    run_benchmark(EvalConfig("random", "cluttered", attempts=1, seed=5), tmp_path)  # one attempt, likely a failure
+    run_benchmark(EvalConfig.of("random", "cluttered", attempts=1, seed=5), tmp_path)  # one attempt, likely a failure
     rows = ResultStore.open(tmp_path).all_rows()
     rows.loc[:, "g"] = False  # as if nothing succeeded: no DEG validation, no FAGL to compare
     ResultStore.open(tmp_path).write_rows(rows["run_id"].iloc[0], rows.to_dict("records"))

@@ -89,13 +89,13 @@ def test_g_under_each_rule(outcome, holding, strict, paper):
 
 
 def test_the_rule_names_runs_only_when_it_is_not_strict():
-    assert TrainConfig("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # as published
-    assert TrainConfig("fagl", success="paper").run_id == "fagl__quick__lite__delta1__parts__paper__seed0"
-    paper = EvalConfig("fagl", "cluttered", success="paper", overrides={"inputs": "rgb"})
+    assert TrainConfig.of("fagl").run_id == "fagl__quick__lite__delta1__parts__seed0"  # as published
+    assert TrainConfig.of("fagl", success="paper").run_id == "fagl__quick__lite__delta1__parts__paper__seed0"
+    paper = EvalConfig.of("fagl", "cluttered", success="paper", overrides={"inputs": "rgb"})
     assert paper.label == "fagl-lite-quick-d1-rgb-paper"
-    assert paper.train_config().run_id == "fagl__quick__lite__delta1__parts__rgb__paper__seed0"
-    assert EvalConfig("oracle", "single", success="paper").run_id == "oracle-paper__single__seen__seed0__local-tol"
-    assert EvalConfig("oracle", "single").run_id == "oracle__single__seen__seed0__local-tol"
+    assert paper.training.run_id == "fagl__quick__lite__delta1__parts__rgb__paper__seed0"
+    assert EvalConfig.of("oracle", "single", success="paper").run_id == "oracle-paper__single__seen__seed0__local-tol"
+    assert EvalConfig.of("oracle", "single").run_id == "oracle__single__seen__seed0__local-tol"
 
 
 def test_rows_manifests_and_tables_keep_the_rules_apart(tmp_path):

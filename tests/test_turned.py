@@ -67,10 +67,10 @@ def test_shifted_moves_an_image_and_fills_zeros():
 
 
 def test_the_turned_control_is_fagl_with_one_channel_and_turned_samples():
-    turned = TrainConfig("fagl", overrides={"angles": "turned"})
+    turned = TrainConfig.of("fagl", overrides={"angles": "turned"})
     assert turned.run_id == "fagl__quick__lite__delta1__parts__turned__seed0"
-    assert EvalConfig("fagl", "single", overrides={"angles": "turned"}).label == "fagl-lite-quick-d1-turned"
-    method = TrainConfig("fagl", "smoke", overrides={"angles": "turned"}).build()
+    assert EvalConfig.of("fagl", "single", overrides={"angles": "turned"}).label == "fagl-lite-quick-d1-turned"
+    method = TrainConfig.of("fagl", "smoke", overrides={"angles": "turned"}).build()
     assert method.dqn.online.head.out_channels == 1 and not method.dqn.config.augment
     rng = np.random.default_rng(1)
     obs = Observation(rng.integers(0, 255, (224, 224, 3), dtype=np.uint8), (rng.random((224, 224)) * 0.03).astype("f"))

@@ -22,7 +22,7 @@ from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.methods import Method
 from fagl_bench.protocol import capture_log
 from fagl_bench.protocol.episode import PROTOCOL, Episode
-from fagl_bench.protocol.runs import EvalConfig, MethodRun
+from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.quality import Label
 from fagl_bench.registry import variant_columns
 from fagl_bench.scenario import load_scenario
@@ -89,7 +89,7 @@ def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, 
     }
 
 
-def tag_columns(config: MethodRun) -> dict:
+def tag_columns(config: EvalConfig | TrainConfig) -> dict:
     """The rows' variant columns (`registry.variant_columns`): the value of each of the method's
     variants (MethodSpec.variants), '' for the others."""
     columns = dict.fromkeys(variant_columns(), "")
@@ -110,7 +110,6 @@ class SceneRunner:
     def __init__(
         self, config: EvalConfig, method: Method | None = None, world: World | None = None, captures: Path | None = None
     ):
-        config.validate()
         self.captures = captures  # where to write each attempt's frames (`run --save-captures`), if anywhere
         self.config = config
         self.scenario = load_scenario(config.scenario)
@@ -258,7 +257,7 @@ def manifest(
     }
 
 
-def method_record(config: MethodRun) -> dict:
+def method_record(config: EvalConfig | TrainConfig) -> dict:
     """What a manifest or checkpoint records of the method: where it comes from and, for a
     learned one, every field of its config as the run used it."""
     spec = config.spec

@@ -31,7 +31,7 @@ def _build_runner(
     if eval_config.learned:
         from fagl_bench.protocol.train import load_trained
 
-        method = load_trained(Path(results), eval_config.train_config(), device)
+        method = load_trained(Path(results), eval_config.training, device)
     return SceneRunner(eval_config, method, captures=captures)
 
 
@@ -55,7 +55,6 @@ def evaluate_parallel(
 ) -> list[dict]:
     """The protocol's rows, with scenes played by `how.workers` processes (or Ray actors at
     `how.ray_address`), each writing its attempts' frames to `captures` if given."""
-    config.validate()
     how.check()
     threads = max(1, (os.cpu_count() or 1) // how.workers)
     seeds = scenes_left(config, done)

@@ -58,7 +58,7 @@ def trained_configs(results: Path, unreadable: list[str] | None = None) -> list[
             unreadable.append(final.parent.name)
             continue
         stored["overrides"] = tuple(tuple(pair) for pair in stored.get("overrides", ()))
-        config = TrainConfig(**stored)
+        config = TrainConfig.of(**stored)
         if config.run_id != final.parent.name:
             raise FaglError(f"{final} holds the training of {config.run_id}, not of {final.parent.name}")
         configs.append(config)

@@ -42,7 +42,6 @@ class RunResult:
 
 def check_run(config: EvalConfig, results: Path, how: Execution = SERIAL) -> None:
     """Refuse bad input (and an unreachable Ray cluster) before anything is trained, drawn or written."""
-    config.validate()
     load_object_set(config.objects, fit_gripper=config.fit_gripper)
     how.check()
     ResultStore.open(results)
@@ -86,7 +85,7 @@ def published_for(config: EvalConfig, results: Path, retrain: bool = False, forc
         return None
     from fagl_bench.protocol.checkpoints import published_source
 
-    return published_source(results, config.train_config(), retrain)
+    return published_source(results, config.training, retrain)
 
 
 def trained_by(config: EvalConfig, network) -> dict:
@@ -125,7 +124,7 @@ def _run_locked(config: EvalConfig, store: ResultStore, how: Execution, on_attem
         from fagl_bench.protocol.checkpoints import has_checkpoint
         from fagl_bench.protocol.train import load_trained, train
 
-        train_config = config.train_config()
+        train_config = config.training
         network = published_for(config, results, how.retrain, force=True)  # a stored run returned above
         if network is None and not has_checkpoint(results, train_config):
             collectors = 1 if how.ray_address else config.spec.training_workers(how.workers)

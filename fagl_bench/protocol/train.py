@@ -71,7 +71,6 @@ def train(
     trains a run: a second is refused with the holder's PID, or waits for it (`wait`). The
     networks run on `device` ('cpu' or 'cuda', see learning/device.py); the checkpoint loads on either.
     """
-    config.validate()
     check_workers(workers)
     device = resolve_device(device)
     if workers > 1 and not config.spec.offline_data:

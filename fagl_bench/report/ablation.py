@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -96,15 +95,12 @@ def evaluations(
     if not template.learned:
         raise FaglError(f"'{template.method}' does not learn; it has nothing to ablate")
     base = dict(template.overrides)
-    configs = [
-        replace(template, scenario=s, seed=k, overrides={**base, **variant})
+    return [
+        template.but(scenario=s, seed=k, overrides={**base, **variant})
         for variant in variants(grid)
         for s in scenarios or SCENARIOS
         for k in range(template.seed, template.seed + seeds)
     ]
-    for config in configs:
-        config.validate()
-    return configs
 
 
 def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "component") -> pd.DataFrame:
@@ -139,7 +135,7 @@ def field_effects(rows: pd.DataFrame, template: EvalConfig, grid: dict[str, list
     extra = dict(template.overrides)
 
     def of(variant: dict) -> pd.DataFrame:
-        label = replace(template, overrides={**extra, **variant}).label
+        label = template.but(overrides={**extra, **variant}).label
         return rows[rows["label"] == label] if "label" in rows else rows.iloc[:0]
 
     baseline = of(base)

@@ -44,9 +44,11 @@ def write_outputs(
     how = dict(success=success, camera_noise=camera_noise, train_noise=train_noise)
     rows = study_rows(results, profile, net, seeds, success, labels)
     try:  # the subject as this study trains it (a study without it may set fields it lacks)
-        template = EvalConfig(SUBJECT, "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how)
+        template = EvalConfig.of(
+            SUBJECT, "single", profile=profile, net=net, explore=explore, overrides=sets or {}, **how
+        )
     except FaglError:
-        template = EvalConfig(SUBJECT, "single", profile=profile, net=net, **how)
+        template = EvalConfig.of(SUBJECT, "single", profile=profile, net=net, **how)
     components = rows[(rows["method"] == SUBJECT) & (rows["delta"] == 1.0)]
     rows = rows[published(rows)]
     base = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]

@@ -62,12 +62,12 @@ def plan(
                 trained = train_noise if spec.learned else "none"
                 if spec.learned:
                     options["overrides"] = {**(sets or {}), **variant}
-                    jobs.append(Job("train", TrainConfig(spec.name, seed=seed, camera_noise=trained, **options)))
+                    jobs.append(Job("train", TrainConfig.of(spec.name, seed=seed, camera_noise=trained, **options)))
                 options.update(camera_noise=camera_noise, train_noise=trained, fit_gripper=fit_gripper)
                 for held_out in (*OBJECT_SETS, *objects) if variant == {} else ("seen",):
                     options["fit_gripper"] = fit_gripper and held_out not in OBJECT_SETS
                     for scenario in SCENARIOS:
-                        config = EvalConfig(spec.name, scenario, held_out, attempts, seed, **options)
+                        config = EvalConfig.of(spec.name, scenario, held_out, attempts, seed, **options)
                         jobs.append(Job("evaluate", config))
     return jobs
 
