@@ -33,9 +33,7 @@ def check_meta(meta: dict, config: TrainConfig) -> None:
     wanted = json.loads(json.dumps(config.identity()))
     for key in ("method", "profile", "net", "seed", "stage", "grasps", "overrides", "camera_noise"):
         if key in stored and stored[key] != wanted[key]:  # older checkpoints hold no overrides
-            raise FaglError(
-                f"the checkpoint in results was trained with {key}={stored[key]!r}, not {wanted[key]!r}"
-            )
+            raise FaglError(f"the checkpoint in results was trained with {key}={stored[key]!r}, not {wanted[key]!r}")
 
 
 def published_source(results: Path, config: TrainConfig, retrain: bool = False) -> networks.Network | None:
