@@ -40,6 +40,5 @@ def evaluations(method: str, scenario: str, objects: str, attempts: int, seed: i
 
 
 def training(method: str, sets: dict, **options) -> TrainConfig:
-    """The training run, validated; `options` are TrainConfig's protocol fields."""
-    spec = method_spec(method)
-    return TrainConfig.of(spec.name, overrides=sets, spec=spec, **options)
+    """The training run, validated (`TrainConfig.of` resolves the method); `options` are its protocol fields."""
+    return TrainConfig.of(method, overrides=sets, **options)
