@@ -119,7 +119,7 @@ def table(
     against: opt.AgainstOption = None,
 ) -> None:
     """Print GSR, AADG, F (95 % intervals), AADG|g=1 and the true disturbance per method and scenario."""
-    from fagl_bench.render import print_damaged, print_outcomes, print_reproduction, print_versus, summary_table
+    from fagl_bench.render import print_damaged, print_outcomes, print_paper_cells, print_versus, summary_table
     from fagl_bench.report import robustness, tables
     from fagl_bench.report.against import rows_against
     from fagl_bench.report.labels import paper_label
@@ -140,8 +140,8 @@ def table(
     elif by == "camera":
         text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
-    elif by == "reproduction":  # both object sets: the paper's Tables I and II
-        print_reproduction(rows, fmt)
+    elif by in ("reproduction", "gap"):  # both object sets: the paper's Tables I and II
+        print_paper_cells(rows, fmt, by, seeds)
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

@@ -136,7 +136,8 @@ ByOption = Annotated[
     Optional[str],  # noqa: UP045 - typer reads Optional, not X | None, on Python 3.11
     typer.Option(
         help="'outcome': attempts by outcome; 'camera': what camera noise costs; 'reproduction': "
-        "the paper's Tables I-II cell by cell, inside our intervals or not."
+        "the paper's Tables I-II cell by cell, inside our intervals or not; 'gap': what explains a "
+        "cluttered GSR below the paper's."
     ),
 ]
 TrainSuccessOption = Annotated[

@@ -75,13 +75,18 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
 
 
-def print_reproduction(rows, fmt: str) -> None:
-    """`table --by reproduction`: the paper's Tables I-II cell by cell beside ours (Markdown or CSV)."""
-    from fagl_bench.report import reproduction
+def print_paper_cells(rows, fmt: str, by: str, seeds: int | None = None) -> None:
+    """`table --by reproduction`: the paper's Tables I-II cell by cell beside ours; `--by gap`: what
+    explains a cluttered GSR below the paper's, read against the committed reference studies
+    (report/gap.py). Markdown or CSV."""
+    from fagl_bench.report import gap, reproduction
 
-    cells = reproduction.reproduction(rows)
+    if by == "gap":
+        module, cells = gap, gap.explain(gap.with_references(rows, seeds=seeds))
+    else:
+        module, cells = reproduction, reproduction.reproduction(rows)
     csv = fmt == "csv"
-    print(cells.to_csv(index=False) if csv else reproduction.to_markdown(cells), end="" if csv else "\n")
+    print(cells.to_csv(index=False) if csv else module.to_markdown(cells), end="" if csv else "\n")
 
 
 def print_versus(table, fmt: str) -> None:

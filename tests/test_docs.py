@@ -198,18 +198,25 @@ def test_the_survival_table_reads_the_committed_comparisons():
             assert (state in ("held", "new")) == (r[f"{metric} verdict"] != "within noise"), cell
 
 
-def test_the_papers_setting_cell_by_cell_is_what_its_rows_give():
-    # docs/results.md's copy of `table --by reproduction` on the committed paper-setting study
+@pytest.mark.parametrize(
+    "by, header",
+    [
+        ("reproduction", "| objects | method | scenario | seeds | scenes | GSR | AADG | AADG (Eq. 1) |"),
+        ("gap", "| objects | method | paper | candidate | compared | seeds | scenes | GSR [95 %] | reading |"),
+    ],
+)
+def test_the_papers_setting_tables_are_what_its_rows_give(by, header):
+    # docs/results.md's copies of `table --by reproduction` and `--by gap` on the committed
+    # paper-setting study (the gap against the committed studies paper and quick-paper)
     from typer.testing import CliRunner
 
     from fagl_bench.cli import app
 
     study = str(ROOT / "results" / "studies" / "paper-setting")
-    args = ["table", "--by", "reproduction", "--results", study, "--format", "markdown"]
+    args = ["table", "--by", by, "--results", study, "--format", "markdown"]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     printed = [line for line in result.output.splitlines() if line.startswith("|")]
-    header = "| objects | method | scenario | seeds | scenes | GSR | AADG | AADG (Eq. 1) |"
     assert printed[0] == header and len(printed) > 2
     copy = (ROOT / "docs" / "results.md").read_text().splitlines()
     start = copy.index(header)

@@ -57,6 +57,8 @@ def method_rank(label: str) -> int:
 def paper_label(label: str) -> str | None:
     """The paper's Table I/II row a label stands for: 'fagl-lite-quick-d1' -> 'fagl'; None for a
     label trained under another tolerance ('fagl-lite-quick-d0.5' belongs to Table III)."""
+    if "^" in label:  # a network scored under another success rule than it trained under
+        return None
     parts = label.split(" (")[0].split("-")  # ' (union)': a row under another normalization
     if variant_values() & set(parts):  # a component ablation's row, or a control's (docs/design.md#fagl-components)
         return None

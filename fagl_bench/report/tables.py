@@ -158,8 +158,8 @@ def check_options(fmt: str, by: str | None = None) -> None:
     """The output formats and breakdowns `fagl-bench table` knows."""
     if fmt not in ("rich", "markdown", "csv"):
         raise FaglError(f"unknown --format '{fmt}': choose rich, markdown or csv")
-    if by not in (None, "outcome", "camera", "reproduction"):
-        raise FaglError(f"unknown --by '{by}': choose outcome, camera or reproduction")
+    if by not in (None, "outcome", "camera", "reproduction", "gap"):
+        raise FaglError(f"unknown --by '{by}': choose outcome, camera, reproduction or gap")
 
 
 def stored_rows(results: Path, seeds: int | None = None, damaged: list | None = None) -> pd.DataFrame:
