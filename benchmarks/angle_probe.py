@@ -1,13 +1,13 @@
 """Has a trained method learned the grasp angle? A diagnostic on the true geometry.
 
     python benchmarks/angle_probe.py [--scenario single] [--scenes 15] [--methods fagl:0,aspn:0,vgl:0]
-                                     [--profile quick] [--results results]
+                                     [--profile quick] [--success strict] [--results results]
 
 A method may carry FAGL's angle head as a third field: `fagl:0:turned` is the turned-input
 control (docs/design.md#fagl-components). For each trained checkpoint (method:seed, the --profile's
-training, lite net, in --results) and each of the first fixed evaluation scenes (seen
-workpieces), the method's greedy cell is taken from its affordance, and every angle channel at
-that cell is checked with the analytic antipodal test
+training under the --success rule, lite net, in --results, else its published network) and each
+of the first fixed evaluation scenes (seen workpieces), the method's greedy cell is taken from its
+affordance, and every angle channel at that cell is checked with the analytic antipodal test
 (`sim/antipodal.py`, privileged: used here for analysis only). Printed per method: how often
 the greedy cell lies on a part, how often its chosen angle is antipodal, the share of antipodal
 angles at that cell (what a random angle would get), and the correlation over angles between
@@ -67,11 +67,15 @@ def main() -> None:
     parser.add_argument("--methods", default="fagl:0,aspn:0,vgl:0,ain:0")
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--profile", default="quick", help="the training profile of the checkpoints")
+    parser.add_argument("--success", default="strict", help="the success rule they trained under")
     args = parser.parse_args()
     objects = load_object_set("seen")
     seeds = eval_seeds(load_scenario(args.scenario))[: args.scenes]
     scenes = [(Scene.from_json(fixed_scene_path(args.scenario, "seen", s).read_text()), objects) for s in seeds]
-    print(f"{args.scenario} / seen, first {len(scenes)} fixed scenes, greedy cell of each {args.profile} method")
+    print(
+        f"{args.scenario} / seen, first {len(scenes)} fixed scenes, greedy cell of each {args.profile} method "
+        f"({args.success} rule)"
+    )
     with World(DEFAULT_WORLD) as world:
         for item in args.methods.split(","):
             name, seed, *angles = item.split(":")
@@ -79,7 +83,11 @@ def main() -> None:
                 print(f"  {item:10s} not probed (its grasps choose their depth and span 180 deg)")
                 continue
             config = TrainConfig.of(
-                name, args.profile, seed=int(seed), overrides={"angles": angles[0]} if angles else {}
+                name,
+                args.profile,
+                seed=int(seed),
+                overrides={"angles": angles[0]} if angles else {},
+                success=args.success,
             )
             try:
                 method = load_trained(args.results, config)
