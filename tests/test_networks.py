@@ -8,6 +8,7 @@ import hashlib
 import json
 import pickle
 
+import numpy as np
 import pandas as pd
 import pytest
 import torch
@@ -288,6 +289,7 @@ def _trained_run(config: dict) -> str | None:
             **{k: config[k] for k in fields},
             overrides=tuple(tuple(p) for p in config.get("overrides", ())),
             train_noise=config.get("train_noise", "none"),
+            train_success=config.get("train_success", ""),
         )
     except FaglError:  # a plugin method not installed here
         return None
@@ -388,3 +390,26 @@ def test_fig5_draws_the_published_network_where_the_folder_has_none(tmp_path):
     missing = invoke("plot", "--kind", "fig5", "--method", "vgl", "--profile", "smoke", "--results", tmp_path / "r",
                      "--out", out)  # fmt: skip
     assert_one_line_error(missing, "no trained vgl-lite-smoke-d1 in")
+
+
+def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows():
+    # results/studies/quick-90: the same networks, 90 attempts; the protocol is the same, so the
+    # first 30 attempts must be the 30-attempt run of the same id, every column but the timings
+    from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+
+    longer = networks.STUDIES / "quick-90" / "runs"
+    runs = sorted(p.name for p in longer.iterdir())
+    assert runs, "quick-90 holds no run"
+    for run in runs:
+        new = pd.read_parquet(longer / run / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
+        old = pd.read_parquet(networks.STUDIES / "quick" / "runs" / run / "attempts.parquet")
+        old = old.drop(columns=list(TIMING_COLUMNS))
+        assert len(new) == 90 and len(old) == 30, run
+        head = new.iloc[: len(old)]
+        for column in old.columns:
+            a, b = head[column].to_list(), old[column].to_list()
+            same = [
+                np.array_equal(x, y, equal_nan=True) if np.ndim(x) else (x == y or x != x and y != y)
+                for x, y in zip(a, b)
+            ]
+            assert all(same), (run, column)
