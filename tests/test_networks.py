@@ -392,17 +392,18 @@ def test_fig5_draws_the_published_network_where_the_folder_has_none(tmp_path):
     assert_one_line_error(missing, "no trained vgl-lite-smoke-d1 in")
 
 
-def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows():
-    # results/studies/quick-90: the same networks, 90 attempts; the protocol is the same, so the
+@pytest.mark.parametrize("study", ["quick", "paper-setting"])
+def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows(study):
+    # results/studies/<study>-90: the same networks, 90 attempts; the protocol is the same, so the
     # first 30 attempts must be the 30-attempt run of the same id, every column but the timings
     from fagl_bench.protocol.evaluate import TIMING_COLUMNS
 
-    longer = networks.STUDIES / "quick-90" / "runs"
+    longer = networks.STUDIES / f"{study}-90" / "runs"
     runs = sorted(p.name for p in longer.iterdir())
-    assert runs, "quick-90 holds no run"
+    assert runs, f"{study}-90 holds no run"
     for run in runs:
         new = pd.read_parquet(longer / run / "attempts.parquet").drop(columns=list(TIMING_COLUMNS))
-        old = pd.read_parquet(networks.STUDIES / "quick" / "runs" / run / "attempts.parquet")
+        old = pd.read_parquet(networks.STUDIES / study / "runs" / run / "attempts.parquet")
         old = old.drop(columns=list(TIMING_COLUMNS))
         assert len(new) == 90 and len(old) == 30, run
         head = new.iloc[: len(old)]
