@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from fagl_bench.errors import FaglError
@@ -37,7 +36,7 @@ from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.report.paper import paper_cells
 from fagl_bench.report.stats import difference, interval, pooled, scenes
 from fagl_bench.report.tables import cell_strata, stored_rows
-from fagl_bench.report.versus import MIN_SEEDS
+from fagl_bench.report.versus import MIN_SEEDS, verdict
 
 SCENARIO = "cluttered"
 REFERENCES = ("paper", "quick-paper")  # the committed studies of the strict rule's and the quick budget's rows
@@ -75,7 +74,9 @@ def _setting(rows: pd.DataFrame, method: str, objects: str, setting: tuple[str, 
 
 
 def reading(lo: float, hi: float, seeds: int) -> str:
-    if np.isnan(lo) or lo <= 0 <= hi:
+    """`versus.verdict`'s rule (within noise unless the interval excludes 0; a direction below
+    MIN_SEEDS), worded for GSR."""
+    if verdict(lo, hi, seeds) == "within noise":
         return "within noise"
     sign = "raises" if lo > 0 else "lowers"
     return f"{sign} GSR" + ("" if seeds >= MIN_SEEDS else f"? (a direction: {seeds} seed{'s' * (seeds > 1)})")
