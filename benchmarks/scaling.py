@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from fagl_bench.protocol.evaluate import TIMING_COLUMNS
 from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
+from fagl_bench.types import TIMING_COLUMNS
 
 
 def timed(config: EvalConfig, workers: int, ray: str | None = None) -> tuple[float, pd.DataFrame]:

@@ -9,6 +9,7 @@ import numpy as np
 from fagl_bench.config import PART_HEIGHT_M
 from fagl_bench.norms import DEG_NORMS, MEDIAN, TOLERANT, WIDE
 
+TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")  # a row's wall clock: no two runs agree
 OUTCOMES = ("success", "no_contact", "slip_on_lift", "multi_pick", "collision", "lost_on_place")
 
 

@@ -17,12 +17,12 @@ from typer.testing import CliRunner
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.protocol import networks
-from fagl_bench.protocol.evaluate import TIMING_COLUMNS
 from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.publish import publish_new
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.protocol.train import train
+from fagl_bench.types import TIMING_COLUMNS
 
 from .test_cli import assert_one_line_error
 
@@ -396,7 +396,7 @@ def test_fig5_draws_the_published_network_where_the_folder_has_none(tmp_path):
 def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows(study):
     # results/studies/<study>-90: the same networks, 90 attempts; the protocol is the same, so the
     # first 30 attempts must be the 30-attempt run of the same id, every column but the timings
-    from fagl_bench.protocol.evaluate import TIMING_COLUMNS
+    from fagl_bench.types import TIMING_COLUMNS
 
     longer = networks.STUDIES / f"{study}-90" / "runs"
     runs = sorted(p.name for p in longer.iterdir())

@@ -13,9 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 from fagl_bench.cli import app
-from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.evaluate import evaluate
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.sim.noise import CameraNoise
+from fagl_bench.types import TIMING_COLUMNS
 from tests.test_cli import assert_one_line_error
 
 FLAT = np.full((300, 300), 0.6, np.float32)

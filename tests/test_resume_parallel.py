@@ -14,11 +14,12 @@ import pandas as pd
 import pytest
 
 from fagl_bench.errors import FaglError
-from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.evaluate import evaluate
 from fagl_bench.protocol.execution import Execution
 from fagl_bench.protocol.run import run_benchmark
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.protocol.store import ResultStore
+from fagl_bench.types import TIMING_COLUMNS
 
 
 def comparable(rows) -> pd.DataFrame:

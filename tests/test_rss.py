@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 from fagl_bench.norms import DEFAULT_DEG_NORM, DEG_NORMS
-from fagl_bench.protocol.evaluate import TIMING_COLUMNS, evaluate
+from fagl_bench.protocol.evaluate import evaluate
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.quality import FeedbackConfig, deg
 from fagl_bench.scenario import load_scenario
@@ -12,7 +12,7 @@ from fagl_bench.sim.objects import load_object_set
 from fagl_bench.sim.rss import RestorativeExecutor, disturbance
 from fagl_bench.sim.scenes import Scene, build_scene, eval_seeds, fixed_scene_path
 from fagl_bench.sim.world import World
-from fagl_bench.types import OUTCOMES, Grasp
+from fagl_bench.types import OUTCOMES, TIMING_COLUMNS, Grasp
 
 SEEN = None
 

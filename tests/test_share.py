@@ -75,6 +75,22 @@ def test_sharing_again_copies_nothing_and_a_differing_run_is_kept(source, tmp_pa
     assert json.loads(manifest.read_text())["complete"] is True
 
 
+def test_a_run_played_again_is_there_already_but_one_changed_row_is_not(source, tmp_path):
+    # an evaluation played again gives its rows to the bit and other wall-clock timings
+    into = tmp_path / "shipped"
+    assert invoke("share", "--results", source, "--into", into).exit_code == 0
+    theirs = into / "runs" / ORACLE / "attempts.parquet"
+    rows = pd.read_parquet(theirs)
+    rows.assign(total_s=rows["total_s"] + 1.5, physics_s=rows["physics_s"] * 2).to_parquet(theirs, index=False)
+    again = invoke("share", "--results", source, "--into", into)
+    assert again.exit_code == 0 and "2 there already" in again.output, again.output
+    changed = rows.copy()
+    changed.loc[len(changed) - 1, "deg_union"] += 1e-9  # one DEG of one attempt
+    changed.to_parquet(theirs, index=False)
+    result = invoke("share", "--results", source, "--into", into)
+    assert result.exit_code == 1 and f"were kept as they were: {ORACLE}" in result.output
+
+
 def test_bad_share_input_changes_nothing(source, tmp_path):
     before = files(source)
     assert_one_line_error(invoke("share", "--results", source, "--into", source), "is the results folder itself")

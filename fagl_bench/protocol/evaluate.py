@@ -33,8 +33,6 @@ from fagl_bench.sim.scenes import eval_seeds, load_or_generate
 from fagl_bench.sim.world import World
 from fagl_bench.types import Attempt
 
-TIMING_COLUMNS = ("decide_s", "physics_s", "render_s", "total_s")
-
 
 def attempt_row(config: EvalConfig, index: int, attempt: Attempt, label: Label, decide_s: float) -> dict:
     """The results schema: one flat row per attempt (lists only for per-part displacements)."""

@@ -25,10 +25,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from filelock import FileLock, Timeout
 
 from fagl_bench.errors import FaglError
+from fagl_bench.types import TIMING_COLUMNS
 
 MARKER = ".fagl-bench.json"
 STORE_FORMAT = 1
@@ -198,8 +200,9 @@ class ResultStore:
 
     def share(self, into: Path) -> Shared:
         """Copy every complete run (rows and manifest; no checkpoints, locks or figures) into the
-        results folder `into`. A run complete there already is never replaced: the same rows are
-        `present`, other rows are kept and named `differing`. Incomplete runs are left out."""
+        results folder `into`. A run complete there already is never replaced: the same rows (its
+        wall-clock columns aside) are `present`, other rows are kept and named `differing`.
+        Incomplete runs are left out."""
         into = Path(into)
         if into.resolve() == self.root.resolve():
             raise ResultsError(f"--into {into} is the results folder itself")
@@ -214,7 +217,7 @@ class ResultStore:
             there = dest.manifest(run)
             if there and there.get("complete"):
                 theirs = dest.run_dir(run) / "attempts.parquet"
-                same = theirs.exists() and theirs.read_bytes() == rows
+                same = theirs.exists() and same_rows(theirs.read_bytes(), rows)
                 (shared.present if same else shared.differing).append(run)
                 continue
             with dest.lock(run):  # the rows first: a complete manifest always has its rows beside it
@@ -241,3 +244,25 @@ def _atomic_write(path: Path, data: str | bytes) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_bytes(data.encode() if isinstance(data, str) else data)
     os.replace(tmp, path)
+
+
+def same_rows(a: bytes, b: bytes) -> bool:
+    """Whether two runs' attempts.parquet hold the same rows, every column but the wall clock's
+    (an evaluation played again gives its rows to the bit and other timings)."""
+    if a == b:
+        return True
+    x, y = (pd.read_parquet(io.BytesIO(data)).drop(columns=list(TIMING_COLUMNS), errors="ignore") for data in (a, b))
+    if list(x.columns) != list(y.columns) or len(x) != len(y):
+        return False
+    return all(_same_values(x[c].to_list(), y[c].to_list()) for c in x.columns)
+
+
+def _same_values(a: list, b: list) -> bool:
+    """Element by element, NaN equal to NaN, arrays by their contents."""
+    for u, v in zip(a, b):
+        if hasattr(u, "__len__") and not isinstance(u, str):
+            if not np.array_equal(np.asarray(u), np.asarray(v), equal_nan=np.asarray(u).dtype.kind == "f"):
+                return False
+        elif not (u == v or (u != u and v != v)):
+            return False
+    return True
