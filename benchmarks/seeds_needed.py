@@ -19,7 +19,11 @@ from fagl_bench.report.stats import components
 from fagl_bench.report.tables import cell_strata, stored_rows
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDIES = {"paper": "paper's budget, strict", "quick-paper": "quick budget, paper's rule"}
+STUDIES = {
+    "paper": "paper's budget, strict",
+    "quick-paper": "quick budget, paper's rule",
+    "quick-90": "quick budget, strict, 90 attempts",
+}
 PLANS = (("as now", None, None), ("10 scenes of 3", 10, 3), ("30 scenes of 3", 30, 3))
 
 

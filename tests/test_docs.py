@@ -74,11 +74,14 @@ def test_the_paper_rule_tables_are_the_committed_study():
         check_versus(table_rows(header + part, header), versus, objects_column=False, count=9)
 
 
-def check_versus(rows: list[list[str]], versus: pd.DataFrame, objects_column: bool, count: int) -> None:
-    """Printed versus rows (peer, [objects,] scenario, three differences, P) against the CSV's."""
+def check_versus(
+    rows: list[list[str]], versus: pd.DataFrame, objects_column: bool, count: int, scenes: bool = False
+) -> None:
+    """Printed versus rows (peer, [objects,] scenario, [scenes,] three differences, P) against the CSV's."""
     assert len(rows) == len(versus) == count
     for row, (_, r) in zip(rows, versus.iterrows()):
         key = [r["peer"].split("-")[0], *([r["objects"]] if objects_column else []), r["scenario"]]
+        key += [r["scenes"]] if scenes else []
         assert row[: len(key)] == key
         for cell, metric in zip(row[len(key) : len(key) + 3], ("GSR", "AADG", "AADG|g=1")):
             assert cell.startswith(f"{r[metric]:+.2f} [{r[metric + '_lo']:+.2f}, {r[metric + '_hi']:+.2f}]"), cell
@@ -97,14 +100,37 @@ def test_the_paper_budget_versus_table_is_the_committed_study():
     check_versus(table_rows(section, header), versus, objects_column=True, count=2 * 2 * 3)
 
 
-@pytest.mark.parametrize("study", ["paper", "quick-paper", "quick-redraw"])
+@pytest.mark.parametrize("study", ["quick", "quick-90"])
+@pytest.mark.parametrize("objects", ["seen", "unseen"])
+def test_the_quick_studys_comparisons_are_the_committed_ones(study, objects):
+    # docs/results.md's FAGL-minus-peer tables of the quick rebuild (30 attempts a cell a seed) and
+    # of its cluttered cells at 90: each row the study's versus CSV, with the piles behind it
+    results = (ROOT / "docs" / "results.md").read_text()
+    folder = ROOT / "results" / "studies" / study
+    header = "| peer | scenario | scenes | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
+    after = results[results.index(f"(../results/studies/{study}/versus_fagl_{objects}.csv)") :]  # the table's caption
+    versus = pd.read_csv(folder / f"versus_fagl_{objects}.csv")
+    check_versus(table_rows(after, header), versus, objects_column=False, count=len(versus), scenes=True)
+    from fagl_bench.report.tables import stored_rows
+    from fagl_bench.report.versus import compare
+
+    rows = stored_rows(folder)
+    rows = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]  # Table III's FAGL is no peer
+    assert compare(rows, "fagl", objects).to_csv(index=False) == (folder / f"versus_fagl_{objects}.csv").read_text()
+
+
+@pytest.mark.parametrize("study", ["quick", "paper", "quick-paper", "quick-redraw"])
 def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
-    # these studies ship their rows: Tables I and II are `table` over them, not an older draw
-    from fagl_bench.report.tables import stored_table, to_csv
+    # these studies ship their rows: Tables I and II are `table` over their rows at delta 1 (FAGL
+    # trained under another tolerance is Table III's), not an older draw
+    from fagl_bench.report.tables import stored_rows, stored_table, to_csv
 
     folder = ROOT / "results" / "studies" / study
+    rows = stored_rows(folder)
+    rows = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
     for objects, number in (("seen", "I"), ("unseen", "II")):
-        assert to_csv(stored_table(folder, objects)) == (folder / f"table_{number}.csv").read_text(), objects
+        table = stored_table(folder, objects, rows=rows)
+        assert to_csv(table) == (folder / f"table_{number}.csv").read_text(), objects
 
 
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
@@ -169,7 +195,8 @@ def test_the_survival_table_reads_the_committed_comparisons():
     # docs/results.md: every earlier finding, and what the intervals that count seeds make of it
     results = (ROOT / "docs" / "results.md").read_text()
     rows = table_rows(results, "| study | difference | objects | scenario | GSR | AADG | AADG\\|g=1 |")
-    folders = {"paper budget": "paper", "paper's rule": "quick-paper"}
+    folders = {"paper budget": "paper", "paper's rule": "quick-paper", "quick rebuild": "quick"}
+    folders["quick, 90 attempts"] = "quick-90"
     robustness = pd.read_csv(ROOT / "results" / "studies" / "noise" / "robustness.csv")
     printed = re.compile(r"^(held|lost|new) \(([+-]\d\.\d\d) \[([+-]\d\.\d\d), ([+-]\d\.\d\d)\]\)$")
     for study, difference, objects, scenario, *cells in rows:
@@ -222,3 +249,31 @@ def test_the_papers_setting_tables_are_what_its_rows_give(by, header):
     start = copy.index(header)
     assert copy[start : start + len(printed)] == printed
     assert not copy[start + len(printed)].startswith("|")  # no row the study no longer gives
+
+
+VERDICT_STUDIES = {
+    "Quick budget, strict rule": ("quick-90", "quick"),
+    "Quick budget, the paper's rule": ("quick-paper",),
+    "The paper's budget (3000 grasps), strict rule": ("paper",),
+}
+
+
+def test_every_interval_the_readmes_verdict_quotes_is_a_committed_comparison():
+    # a difference quoted as "-0.19 [-0.33, -0.05]" in a verdict line is one of its study's
+    # FAGL-minus-peer differences (any peer, object set, scenario, metric), not a number typed in
+    readme = (ROOT / "README.md").read_text()
+    verdict = readme[readme.index("## The verdict") : readme.index("The quick study's Table I")]
+    quoted = re.compile(r"([+-]\d\.\d\d) \[([+-]\d\.\d\d), ([+-]\d\.\d\d)\]")
+    checked = 0
+    for bullet in verdict.split("\n- ")[1:]:
+        studies = next(v for k, v in VERDICT_STUDIES.items() if k in bullet) if "under way" not in bullet else ()
+        known = set()
+        for study in studies:
+            for objects in ("seen", "unseen"):
+                v = pd.read_csv(ROOT / "results" / "studies" / study / f"versus_fagl_{objects}.csv")
+                for m in ("GSR", "AADG", "AADG|g=1"):
+                    known |= {tuple(f"{x:+.2f}" for x in t) for t in zip(v[m], v[f"{m}_lo"], v[f"{m}_hi"])}
+        for match in quoted.finditer(bullet):
+            assert match.groups() in known, (bullet[:40], match.group(0))
+            checked += 1
+    assert checked >= len(VERDICT_STUDIES)
