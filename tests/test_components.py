@@ -131,6 +131,19 @@ def test_tolerance_effects_are_each_delta_minus_delta_one():
     assert "| delta 2 - delta 1 | single | 3/3 |" in effects_markdown(tolerance_effects(rows), "delta")
 
 
+def test_a_variant_trained_at_fewer_seeds_is_compared_at_the_seeds_both_hold():
+    # the rebuild trains delta 2 at seed 0 alone: its effect is seed 0 against seed 0 (2/10 - 9/10),
+    # not seed 0 against the baseline's three seeds pooled (2/10 - 26/30)
+    import pandas as pd
+
+    from fagl_bench.report.ablation import tolerance_effects
+
+    rows = pd.concat([_fagl_rows(1.0, [9, 8, 9]), _fagl_rows(2.0, [2])], ignore_index=True)
+    effect = tolerance_effects(rows).set_index("delta").loc["delta 2 - delta 1"]
+    assert effect["seeds"] == "1/1"
+    assert effect["GSR"] == pytest.approx(0.2 - 0.9)
+
+
 def test_the_angle_control_is_a_component_and_rows_stored_before_it_count_as_channels():
     import pandas as pd
 

@@ -105,9 +105,14 @@ def evaluations(
 
 def effects(pairs: list[tuple[str, pd.DataFrame, pd.DataFrame]], what: str = "component") -> pd.DataFrame:
     """Per (name, rows, baseline rows) and scenario: rows minus baseline for every metric, with the
-    stratified interval and the verdict; the name goes in the column `what`."""
+    stratified interval and the verdict; the name goes in the column `what`. Both sides are taken
+    at the seeds they share: a variant trained at seed 0 alone is compared with the baseline's
+    seed 0, not with its three seeds pooled (docs/design.md#intervals)."""
     out = []
     for name, ours, baseline in pairs:
+        if "seed" in ours and "seed" in baseline:
+            shared = set(ours["seed"]) & set(baseline["seed"])
+            ours, baseline = ours[ours["seed"].isin(shared)], baseline[baseline["seed"].isin(shared)]
         for scenario in [s for s in SCENARIOS if s in set(baseline["scenario"])]:
             x = strata(ours[ours["scenario"] == scenario])
             y = strata(baseline[baseline["scenario"] == scenario])
