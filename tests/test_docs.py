@@ -104,16 +104,17 @@ def test_the_paper_budget_versus_table_is_the_committed_study():
 @pytest.mark.parametrize("objects", ["seen", "unseen"])
 def test_the_quick_studys_comparisons_are_the_committed_ones(study, objects):
     # docs/results.md's FAGL-minus-peer tables of the quick rebuild (30 attempts a cell a seed) and
-    # of its cluttered cells at 90: each row the study's versus CSV, with the piles behind it
+    # of its cluttered cells at 90: each row the study's versus CSV, with the piles behind it, and
+    # each CSV what the study's rows give
+    from fagl_bench.report.tables import stored_rows
+    from fagl_bench.report.versus import compare
+
     results = (ROOT / "docs" / "results.md").read_text()
     folder = ROOT / "results" / "studies" / study
     header = "| peer | scenario | scenes | dGSR | dAADG | dAADG\\|g=1 | P(GSR), P(AADG) |"
     after = results[results.index(f"(../results/studies/{study}/versus_fagl_{objects}.csv)") :]  # the table's caption
     versus = pd.read_csv(folder / f"versus_fagl_{objects}.csv")
     check_versus(table_rows(after, header), versus, objects_column=False, count=len(versus), scenes=True)
-    from fagl_bench.report.tables import stored_rows
-    from fagl_bench.report.versus import compare
-
     rows = stored_rows(folder)
     rows = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]  # Table III's FAGL is no peer
     assert compare(rows, "fagl", objects).to_csv(index=False) == (folder / f"versus_fagl_{objects}.csv").read_text()
