@@ -142,3 +142,22 @@ def test_a_training_whose_evaluations_are_all_stored_is_not_run_again(tmp_path):
     ran = []
     execute.run_study(jobs, tmp_path, evaluate=lambda config: ran.append(config.run_id))
     assert ran == [] and not (tmp_path / "checkpoints" / training.name).exists()
+
+
+def test_table_iii_tables_every_tolerance_at_the_seeds_they_all_hold(tmp_path):
+    # the shipped quick rebuild: delta 1 at seeds 0-2, delta 0.5 and 2 at seed 0 alone; Table III
+    # sets delta 1's seed 0 beside them (its seen cluttered GSR 7 of 30), not its three seeds pooled
+    from pathlib import Path
+
+    import pandas as pd
+
+    from fagl_bench.report.tables import stored_rows
+
+    rows = stored_rows(Path(__file__).resolve().parents[1] / "results" / "studies" / "quick")
+    subject = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
+    assert set(subject.loc[subject["delta"] == 1.0, "seed"]) == {0, 1, 2}  # the premise
+    outputs._table_iii(tmp_path, subject)
+    table = pd.read_csv(tmp_path / "table_III.csv")
+    clutter = table[table["scenario"] == "cluttered"].set_index("method")
+    assert clutter.loc["fagl-lite-quick-d1", "GSR"] == pytest.approx(7 / 30)
+    assert set(table["seeds"]) == {1}

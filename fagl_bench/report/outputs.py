@@ -100,7 +100,11 @@ def _object_set_tables(folder: Path, base: pd.DataFrame, template: EvalConfig, o
 
 
 def _table_iii(folder: Path, subject: pd.DataFrame) -> None:
-    """Table III: the subject trained under each tolerance, and what each delta changes."""
+    """Table III: the subject trained under each tolerance, at the seeds every tolerance holds (a
+    delta trained at seed 0 alone sits beside delta 1's seed 0), and what each delta changes."""
+    held = [set(group["seed"]) for _, group in subject.groupby("delta")]
+    if held:
+        subject = subject[subject["seed"].isin(set.intersection(*held))]
     ablation, tolerances = summarize(subject, "seen"), tolerance_effects(subject)
     (folder / "table_III.md").write_text(
         to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
