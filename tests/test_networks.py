@@ -8,7 +8,6 @@ import hashlib
 import json
 import pickle
 
-import numpy as np
 import pandas as pd
 import pytest
 import torch
@@ -396,7 +395,7 @@ def test_fig5_draws_the_published_network_where_the_folder_has_none(tmp_path):
 def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows(study):
     # results/studies/<study>-90: the same networks, 90 attempts; the protocol is the same, so the
     # first 30 attempts must be the 30-attempt run of the same id, every column but the timings
-    from fagl_bench.types import TIMING_COLUMNS
+    from fagl_bench.protocol.store import same_values
 
     longer = networks.STUDIES / f"{study}-90" / "runs"
     runs = sorted(p.name for p in longer.iterdir())
@@ -408,9 +407,4 @@ def test_a_longer_evaluation_of_a_published_network_begins_with_its_shipped_rows
         assert len(new) == 90 and len(old) == 30, run
         head = new.iloc[: len(old)]
         for column in old.columns:
-            a, b = head[column].to_list(), old[column].to_list()
-            same = [
-                np.array_equal(x, y, equal_nan=True) if np.ndim(x) else (x == y or x != x and y != y)
-                for x, y in zip(a, b)
-            ]
-            assert all(same), (run, column)
+            assert same_values(head[column].to_list(), old[column].to_list()), (run, column)

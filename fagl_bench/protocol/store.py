@@ -254,10 +254,10 @@ def same_rows(a: bytes, b: bytes) -> bool:
     x, y = (pd.read_parquet(io.BytesIO(data)).drop(columns=list(TIMING_COLUMNS), errors="ignore") for data in (a, b))
     if list(x.columns) != list(y.columns) or len(x) != len(y):
         return False
-    return all(_same_values(x[c].to_list(), y[c].to_list()) for c in x.columns)
+    return all(same_values(x[c].to_list(), y[c].to_list()) for c in x.columns)
 
 
-def _same_values(a: list, b: list) -> bool:
+def same_values(a: list, b: list) -> bool:
     """Element by element, NaN equal to NaN, arrays by their contents."""
     for u, v in zip(a, b):
         if hasattr(u, "__len__") and not isinstance(u, str):
