@@ -139,11 +139,13 @@ class Variant:
 class Cost:
     """What a method costs on 2 cores (lite nets), for a study's time estimate: seconds per
     training grasp alone on both cores, per grasp with two trainings side by side on one core
-    each, and per decision at evaluation."""
+    each (both where bf16 is native), per decision at evaluation, and how many times longer a
+    training grasp takes where the CPU computes float32 instead (`learning/device.py`)."""
 
     train_s: float = 1.0
     train_one_core_s: float = 1.0
     decide_s: float = 0.02
+    float32_x: float = 1.0
 
 
 @dataclass(frozen=True)

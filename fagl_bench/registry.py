@@ -41,6 +41,11 @@ def _built_in(spec: MethodSpec) -> None:
     BUILT_IN.add(register(spec).name)
 
 
+# Costs (methods.Cost): training seconds a grasp from the 0.5.0 quick study (bf16 on an AMX CPU;
+# it ran 241 min against 228 estimated), float32_x from the float32 trainings of 2026-12-18 to 21
+# (docs/performance.md), decisions from the shipped quick rows' decide_s (float32, AVX2)
+
+
 _built_in(
     MethodSpec(
         "random",
@@ -73,7 +78,7 @@ _built_in(
             (("inputs", "rgb"), ("feedback", "binary")),
             (("angles", "turned"),),
         ),
-        cost=Cost(0.51, 0.87),
+        cost=Cost(0.51, 0.87, 0.12, 2.4),
     )
 )
 _built_in(
@@ -85,7 +90,7 @@ _built_in(
         "binary (success)",
         config="baselines.vgl:VglConfig",
         explores=True,
-        cost=Cost(1.1, 1.05, 0.16),
+        cost=Cost(1.1, 1.05, 1.3, 1.2),
     )
 )
 _built_in(
@@ -97,7 +102,7 @@ _built_in(
         "binary, corrective relabelling",
         config="baselines.ain:AinConfig",
         explores=True,
-        cost=Cost(1.1, 1.1, 0.2),
+        cost=Cost(1.1, 1.1, 1.4, 2.3),
     )
 )
 _built_in(
@@ -109,7 +114,7 @@ _built_in(
         "binary (success)",
         config="baselines.aspn:AspnConfig",
         explores=True,
-        cost=Cost(0.43, 0.71),
+        cost=Cost(0.43, 0.71, 0.06, 1.5),
     )
 )
 _built_in(
@@ -121,7 +126,7 @@ _built_in(
         "analytic antipodal labels",
         config="baselines.fcgqcnn:FcGqcnnConfig",
         offline_data=True,
-        cost=Cost(0.45, 0.5, 1.3),
+        cost=Cost(0.45, 0.5, 9.0, 1.3),
     )
 )
 _built_in(
@@ -132,7 +137,7 @@ _built_in(
         "simulator state",
         "none",
         privileged=True,
-        cost=Cost(decide_s=0.09),
+        cost=Cost(decide_s=0.4),
     )
 )
 

@@ -60,6 +60,21 @@ def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_pat
     assert len(executed) == 8 and not {j.name for j in done} & set(executed)
 
 
+@pytest.mark.parametrize("bf16, workers, expected_s", [("always", 1, 20.0), ("never", 1, 30.0), ("never", 2, 22.5)])
+def test_a_trainings_estimate_is_its_cost_a_grasp_and_longer_in_float32(monkeypatch, bf16, workers, expected_s):
+    from types import SimpleNamespace
+
+    from fagl_bench.methods import Cost
+
+    monkeypatch.setenv("FAGL_BENCH_BF16", bf16)
+    spec = SimpleNamespace(cost=Cost(train_s=2.0, train_one_core_s=3.0, decide_s=0.5, float32_x=1.5))
+    training = jobs_mod.Job("train", SimpleNamespace(spec=spec, budget=10))
+    # 10 grasps x 2 s alone; x 1.5 in float32; side by side 10 x 3 s x 1.5 shared by 2 workers
+    assert training.estimate_s(workers) == pytest.approx(expected_s)
+    evaluation = jobs_mod.Job("evaluate", SimpleNamespace(spec=spec, attempts=4, scenario="cluttered"))
+    assert evaluation.estimate_s() == pytest.approx(4 * (1.0 + 0.5))  # precision does not scale it
+
+
 def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(tmp_path):
     from fagl_bench.protocol.checkpoints import has_checkpoint
     from fagl_bench.protocol.runs import TrainConfig

@@ -7,14 +7,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from fagl_bench.learning.device import precision
 from fagl_bench.protocol.checkpoints import checkpoint_dir, has_checkpoint, published_source
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.protocol.store import ResultStore, read_parquet
 
-# seconds per evaluation attempt on 2 cores, besides the method's decision (its MethodSpec.cost),
-# measured with this suite (0.2.0's study, scaled by benchmarks/speed_ratio.py's ratios for
-# 0.3.0); the estimate switches to the study's own rates as its jobs finish
-ATTEMPT_S = {"single": 0.085, "scattered": 0.185, "cluttered": 0.385}
+# seconds per evaluation attempt, besides the method's decision (its MethodSpec.cost): the shipped
+# quick rows' total_s (physics, render, grading; float32 on an AVX2 CPU beside a training); the
+# estimate switches to the study's own rates as its jobs finish
+ATTEMPT_S = {"single": 0.22, "scattered": 0.30, "cluttered": 1.0}
 
 
 @dataclass(frozen=True)
@@ -30,9 +31,10 @@ class Job:
         """Seconds of wall time; with `workers` > 1 a training's share of the parallel phase."""
         c, cost = self.config, self.config.spec.cost
         if self.kind == "train":
+            slower = cost.float32_x if precision("cpu") == "float32" else 1.0
             if workers > 1:  # its share of `workers` side by side
-                return cost.train_one_core_s * c.budget / workers
-            return cost.train_s * c.budget
+                return cost.train_one_core_s * slower * c.budget / workers
+            return cost.train_s * slower * c.budget
         return c.attempts * (ATTEMPT_S.get(c.scenario, 0.3) + cost.decide_s)
 
 
