@@ -141,7 +141,7 @@ def table(
         text = robustness.report(rows, summary.objects, alpha, fmt)
         typer.echo(text, nl=not text.endswith("\n"))  # a CSV ends its own last line
     elif by in ("reproduction", "gap"):  # both object sets: the paper's Tables I and II
-        print_paper_cells(rows, fmt, by, seeds)
+        print_paper_cells(rows, fmt, by, seeds, results)
     elif fmt == "markdown":
         typer.echo(tables.to_markdown(summary, reference))
     elif fmt == "csv":

@@ -75,14 +75,14 @@ def summary_table(summary, which: str, reference: dict | None, key) -> None:
     console.print(f"attempts per cell: {', '.join(map(str, ns))}; seeds per cell: {', '.join(map(str, seeds))}")
 
 
-def print_paper_cells(rows, fmt: str, by: str, seeds: int | None = None) -> None:
+def print_paper_cells(rows, fmt: str, by: str, seeds: int | None = None, results=None) -> None:
     """`table --by reproduction`: the paper's Tables I-II cell by cell beside ours; `--by gap`: what
     explains a cluttered GSR below the paper's, read against the committed reference studies
-    (report/gap.py). Markdown or CSV."""
+    (report/gap.py; `results` is the folder the rows were read from, for their manifests). Markdown or CSV."""
     from fagl_bench.report import gap, reproduction
 
     if by == "gap":
-        module, cells = gap, gap.explain(gap.with_references(rows, seeds=seeds))
+        module, cells = gap, gap.explain(gap.with_references(rows, seeds=seeds, folder=results))
     else:
         module, cells = reproduction, reproduction.reproduction(rows)
     csv = fmt == "csv"

@@ -230,7 +230,11 @@ def test_the_survival_table_reads_the_committed_comparisons():
     "by, header",
     [
         ("reproduction", "| objects | method | scenario | seeds | scenes | GSR | AADG | AADG (Eq. 1) |"),
-        ("gap", "| objects | method | paper | candidate | compared | seeds | scenes | GSR [95 %] | reading |"),
+        (
+            "gap",
+            "| objects | method | paper | candidate | compared | seeds | scenes | GSR [95 %] | also differs "
+            "| reading |",
+        ),
     ],
 )
 def test_the_papers_setting_tables_are_what_its_rows_give(by, header):

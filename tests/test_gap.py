@@ -140,3 +140,35 @@ def test_a_folder_without_the_papers_setting_gets_one_clear_line(tmp_path):
     assert result.exit_code != 0
     assert "no cluttered rows of a method at the paper's setting" in result.output
     assert "Traceback" not in result.output
+
+
+def test_a_difference_whose_sides_also_differ_in_precision_is_not_the_candidates_alone():
+    from fagl_bench.report.gap import explain
+
+    rows = settings()
+    paper_setting = rows["label"] == "fagl-lite-paper-d1-paper"
+    same = explain(rows.assign(precision="float32")).set_index("candidate").loc["the rule at evaluation"]
+    assert (same["also"], same["reading"]) == ("-", "raises GSR")  # 0.5 - 0.3 separates (above)
+    mixed = rows.assign(precision=np.where(paper_setting, "float32", "bf16"))
+    r = explain(mixed).set_index("candidate").loc["the rule at evaluation"]
+    assert r["also"] == "precision: float32 / bf16"
+    assert r["reading"] == "raises GSR, or the precision does"
+    assert r["value"] == pytest.approx(0.2)  # the value itself does not move
+    unknown = rows.assign(precision=np.where(paper_setting, "float32", None))  # a side records none: say nothing
+    assert explain(unknown).set_index("candidate").loc["the rule at evaluation", "also"] == "-"
+
+
+def test_the_precision_of_each_side_is_read_from_its_runs_manifests(tmp_path):
+    from fagl_bench.report.gap import with_references
+
+    mine_rows = seed_rows("fagl-lite-paper-d1-paper^strict", (3,), "strict")
+    theirs = seed_rows("fagl-lite-paper-d1", (25, 20), "strict")
+    for folder, rows, precision in ((tmp_path / "mine", mine_rows, "float32"), (tmp_path / "paper", theirs, "bf16")):
+        store = ResultStore.open(folder)
+        for run, run_rows in rows.groupby("run_id"):
+            store.write_rows(run, run_rows.to_dict("records"))
+            store.write_manifest(run, {"run_id": run, "precision": precision})
+    joined = with_references(mine_rows, tmp_path, folder=tmp_path / "mine")
+    assert joined.groupby("label")["precision"].unique().map(list).to_dict() == {
+        "fagl-lite-paper-d1": ["bf16"], "fagl-lite-paper-d1-paper^strict": ["float32"],
+    }  # fmt: skip

@@ -19,6 +19,9 @@ Each setting is the method as the studies train it (the lite net, grasps on part
 set, no camera noise): its rows are those of the label `EvalConfig` gives that setting, so no
 other net, exploration, field or camera pools into it. A difference is a finding only when its
 interval excludes 0 and both sides stand on versus.MIN_SEEDS seeds; otherwise it is a direction.
+Where the two sides' runs also computed in different precisions (their manifests' `precision`:
+the reference studies ran in bf16, later ones in float32), the line says so, and a difference
+that separates is read as the candidate's or the precision's, not the candidate's alone.
 Not measured here: the network's size (the paper's ResNet-50 needs a GPU) and the angle head
 (FAGL's turned-input control, a variant of its own, run at the quick budget only).
 """
@@ -35,7 +38,7 @@ from fagl_bench.protocol.networks import STUDIES
 from fagl_bench.protocol.runs import EvalConfig
 from fagl_bench.report.paper import paper_cells
 from fagl_bench.report.stats import difference, interval, pooled, scenes
-from fagl_bench.report.tables import cell_strata, stored_rows
+from fagl_bench.report.tables import cell_strata, run_precisions, stored_rows
 from fagl_bench.report.versus import MIN_SEEDS, verdict
 
 SCENARIO = "cluttered"
@@ -53,12 +56,25 @@ CANDIDATES = (
 )  # fmt: skip
 
 
-def with_references(rows: pd.DataFrame, studies: Path = STUDIES, seeds: int | None = None) -> pd.DataFrame:
+def with_references(
+    rows: pd.DataFrame, studies: Path = STUDIES, seeds: int | None = None, folder: Path | None = None
+) -> pd.DataFrame:
     """A folder's rows and the committed reference studies' (REFERENCES; of seeds 0..seeds-1 if
-    given), the folder's own run kept where both hold it."""
-    theirs = [stored_rows(studies / name, seeds) for name in REFERENCES if (studies / name).is_dir()]
-    theirs = [t[~t["run_id"].isin(rows["run_id"])] for t in theirs]
-    return pd.concat([rows, *theirs], ignore_index=True)
+    given), the folder's own run kept where both hold it; each with its run's `precision` (from
+    the manifests of `folder`, the folder's rows were read from, and of each study)."""
+    mine = _with_precision(rows, folder)
+    theirs = []
+    for name in REFERENCES:
+        if (studies / name).is_dir():
+            study = stored_rows(studies / name, seeds)
+            theirs.append(_with_precision(study[~study["run_id"].isin(rows["run_id"])], studies / name))
+    return pd.concat([mine, *theirs], ignore_index=True)
+
+
+def _with_precision(rows: pd.DataFrame, folder: Path | None) -> pd.DataFrame:
+    if folder is None or "precision" in rows:
+        return rows
+    return rows.assign(precision=rows["run_id"].map(run_precisions(folder, rows["run_id"].unique())))
 
 
 def setting_label(method: str, setting: tuple[str, str, str]) -> str:
@@ -68,18 +84,32 @@ def setting_label(method: str, setting: tuple[str, str, str]) -> str:
     return EvalConfig.of(method, SCENARIO, profile=budget, success=rule, train_success=again).label
 
 
+def _chosen(rows: pd.DataFrame, method: str, objects: str, setting: tuple[str, str, str]) -> pd.DataFrame:
+    return rows[(rows["label"] == setting_label(method, setting)) & (rows["objects"] == objects)]
+
+
 def _setting(rows: pd.DataFrame, method: str, objects: str, setting: tuple[str, str, str]) -> list:
-    chosen = rows[(rows["label"] == setting_label(method, setting)) & (rows["objects"] == objects)]
-    return cell_strata(chosen)
+    return cell_strata(_chosen(rows, method, objects, setting))
 
 
-def reading(lo: float, hi: float, seeds: int) -> str:
+def also_differs(mine: pd.DataFrame, theirs: pd.DataFrame) -> str:
+    """What else two settings' runs differ in: 'precision: float32 / bf16' where their recorded
+    precisions differ, '-' where they agree or a side records none."""
+    sides = [sorted(set(side["precision"].dropna())) if "precision" in side else [] for side in (mine, theirs)]
+    if not all(sides) or sides[0] == sides[1]:
+        return "-"
+    return "precision: " + " / ".join("+".join(side) for side in sides)
+
+
+def reading(lo: float, hi: float, seeds: int, also: str = "-") -> str:
     """`versus.verdict`'s rule (within noise unless the interval excludes 0; a direction below
-    MIN_SEEDS), worded for GSR."""
+    MIN_SEEDS), worded for GSR; a difference that separates where the sides also differ in
+    precision is the candidate's or the precision's."""
     if verdict(lo, hi, seeds) == "within noise":
         return "within noise"
     sign = "raises" if lo > 0 else "lowers"
-    return f"{sign} GSR" + ("" if seeds >= MIN_SEEDS else f"? (a direction: {seeds} seed{'s' * (seeds > 1)})")
+    said = f"{sign} GSR" + ("" if seeds >= MIN_SEEDS else f"? (a direction: {seeds} seed{'s' * (seeds > 1)})")
+    return said if also == "-" else f"{said}, or the precision does"
 
 
 def explain(rows: pd.DataFrame) -> pd.DataFrame:
@@ -113,13 +143,16 @@ def _candidates(rows: pd.DataFrame, method: str, objects: str, said: float, orac
     inside = "the paper's number inside" if lo <= said <= hi else "the paper's number outside"
     out = [{**key, **_level("at the paper's setting", "the suite's GSR", at, lo, hi), "reading": inside}]
     for candidate, compared, mine, theirs in CANDIDATES:
-        x, y = _setting(rows, method, objects, mine), _setting(rows, method, objects, theirs)
+        a, b = _chosen(rows, method, objects, mine), _chosen(rows, method, objects, theirs)
+        x, y = cell_strata(a), cell_strata(b)
         if not x or not y:
             continue
         delta, lo, hi = difference("GSR", x, y)
+        also = also_differs(a, b)
+        read = reading(lo, hi, min(len(x), len(y)), also)
         out.append({**key, "candidate": candidate, "compared": compared, "kind": "difference",
-                    "seeds": f"{len(x)}/{len(y)}", "scenes": f"{scenes(x)}/{scenes(y)}",
-                    "value": delta, "lo": lo, "hi": hi, "reading": reading(lo, hi, min(len(x), len(y)))})  # fmt: skip
+                    "seeds": f"{len(x)}/{len(y)}", "scenes": f"{scenes(x)}/{scenes(y)}", "value": delta,
+                    "lo": lo, "hi": hi, "also": also, "reading": read})  # fmt: skip
     if oracle:
         lo, hi = interval("GSR", oracle)
         # what one planner picks: a floor under what the simulator allows, never a cap on it
@@ -131,7 +164,7 @@ def _candidates(rows: pd.DataFrame, method: str, objects: str, said: float, orac
 
 def _level(candidate: str, compared: str, strata: list, lo: float, hi: float) -> dict:
     return {"candidate": candidate, "compared": compared, "kind": "level", "seeds": str(len(strata)),
-            "scenes": str(scenes(strata)), "value": pooled("GSR", strata), "lo": lo, "hi": hi}  # fmt: skip
+            "scenes": str(scenes(strata)), "value": pooled("GSR", strata), "lo": lo, "hi": hi, "also": "-"}  # fmt: skip
 
 
 def to_markdown(table: pd.DataFrame) -> str:
@@ -141,14 +174,14 @@ def to_markdown(table: pd.DataFrame) -> str:
     lines = [
         f"{SCENARIO} GSR: where the suite's figure at the paper's setting falls short of the paper's, and why",
         "",
-        "| objects | method | paper | candidate | compared | seeds | scenes | GSR [95 %] | reading |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| objects | method | paper | candidate | compared | seeds | scenes | GSR [95 %] | also differs | reading |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in table.iterrows():
         f = "{:+.2f}" if r["kind"] == "difference" else "{:.2f}"
         value = f"{f.format(r['value'])} [{f.format(r['lo'])}, {f.format(r['hi'])}]"
         lines.append(
             f"| {r['objects']} | {r['method']} | {r['paper']:.2f} | {r['candidate']} | {r['compared']} "
-            f"| {r['seeds']} | {r['scenes']} | {value} | {r['reading']} |"
+            f"| {r['seeds']} | {r['scenes']} | {value} | {r['also']} | {r['reading']} |"
         )
     return "\n".join(lines)

@@ -198,6 +198,19 @@ def stored_table(
     return summary
 
 
+def run_precisions(results: Path, runs) -> dict[str, str | None]:
+    """Each run's precision as its manifest records it ('bf16' or 'float32'); None where the
+    manifest is missing, damaged or silent."""
+    store = ResultStore.open(results, create=False)
+    precision = {}
+    for run in runs:
+        try:
+            precision[run] = (store.manifest(run) or {}).get("precision")
+        except DamagedFile:
+            precision[run] = None
+    return precision
+
+
 def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
     """One line per table row whose learned runs computed in more than one precision. Such rows
     pool two equally valid draws (docs/design.md#bf16-precision), which a reader should be told; a run whose
@@ -205,13 +218,7 @@ def mixed_precisions(results: Path, rows: pd.DataFrame) -> list[str]:
     if not {"net", "run_id"} <= set(rows.columns):
         return []
     learned = rows[rows["net"].fillna("") != ""]
-    store = ResultStore.open(results, create=False)
-    precision = {}
-    for run in learned["run_id"].unique():
-        try:
-            precision[run] = (store.manifest(run) or {}).get("precision")
-        except DamagedFile:
-            precision[run] = None
+    precision = run_precisions(results, learned["run_id"].unique())
     lines = []
     for label, runs in learned.groupby(table_label(learned))["run_id"]:
         counts = pd.Series([precision[run] for run in runs.unique()]).dropna().value_counts().sort_index()
