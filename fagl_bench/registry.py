@@ -41,9 +41,9 @@ def _built_in(spec: MethodSpec) -> None:
     BUILT_IN.add(register(spec).name)
 
 
-# Costs (methods.Cost): training seconds a grasp from the 0.5.0 quick study (bf16 on an AMX CPU;
-# it ran 241 min against 228 estimated), float32_x from the float32 trainings of 2026-12-18 to 21
-# (docs/performance.md), decisions from the shipped quick rows' decide_s (float32, AVX2)
+# Costs (methods.Cost): training seconds a grasp as the 0.5.0 quick study measured them (bf16 on an
+# AMX CPU), float32_x from the float32 trainings of 2026-12-18 to 21 (docs/performance.md),
+# decisions from the shipped quick rows' decide_s (float32, AVX2)
 
 
 _built_in(
