@@ -123,12 +123,15 @@ def test_the_quick_studys_comparisons_are_the_committed_ones(study, objects):
 @pytest.mark.parametrize("study", ["quick", "paper", "quick-paper", "quick-redraw"])
 def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
     # these studies ship their rows: Tables I and II are `table` over their rows at delta 1 (FAGL
-    # trained under another tolerance is Table III's), not an older draw
+    # trained under another tolerance is Table III's) and FAGL as published (RGB-D, the ADG label,
+    # 18 angle channels; its variants are the components'), not an older draw
     from fagl_bench.report.tables import stored_rows, stored_table, to_csv
 
     folder = ROOT / "results" / "studies" / study
     rows = stored_rows(folder)
     rows = rows[rows["delta"].isna() | (rows["delta"] == 1.0)]
+    for column, default in (("inputs", "rgbd"), ("feedback_kind", "adg"), ("angles", "channels")):
+        rows = rows[rows[column].isna() | rows[column].isin(["", default])]
     for objects, number in (("seen", "I"), ("unseen", "II")):
         table = stored_table(folder, objects, rows=rows)
         assert to_csv(table) == (folder / f"table_{number}.csv").read_text(), objects
