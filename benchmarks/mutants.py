@@ -136,7 +136,7 @@ MUTANTS = (
     Mutant("a gap hides a precision confound", "test_gap", "fagl_bench/report/gap.py",
            'if not all(sides) or sides[0] == sides[1]:', 'if True:'),
     Mutant("float32 trainings priced as bf16", "test_study", "fagl_bench/protocol/jobs.py",
-           'slower = cost.float32_x if precision("cpu") == "float32" else 1.0', 'slower = 1.0'),
+           'slower = cost.float32_x if float32 else 1.0', 'slower = 1.0'),
 )  # fmt: skip
 
 

@@ -194,10 +194,12 @@ def print_training(result, config) -> None:
 def print_study_plan(jobs, results, how, what: str) -> None:
     """The jobs of a study by method, and how many are left to run as `how` runs them (a published
     network is a training done, unless `how.retrain`)."""
+    from fagl_bench.learning.device import precision, resolve_device
     from fagl_bench.protocol.jobs import job_done, remaining_s
     from fagl_bench.report import study
 
-    left = remaining_s(jobs, results, workers=how.workers, retrain=how.retrain)
+    float32 = precision(resolve_device(how.device)) == "float32"
+    left = remaining_s(jobs, results, workers=how.workers, retrain=how.retrain, float32=float32)
     todo = sum(not job_done(j, results, how.retrain) for j in jobs)
     out = Table(box=box.SIMPLE_HEAD)
     for column in ("method as tabled", "seeds", "trainings", "evaluations"):

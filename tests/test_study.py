@@ -60,19 +60,31 @@ def test_the_study_skips_what_is_stored_and_its_estimate_shrinks(stored, tmp_pat
     assert len(executed) == 8 and not {j.name for j in done} & set(executed)
 
 
-@pytest.mark.parametrize("bf16, workers, expected_s", [("always", 1, 20.0), ("never", 1, 30.0), ("never", 2, 22.5)])
-def test_a_trainings_estimate_is_its_cost_a_grasp_and_longer_in_float32(monkeypatch, bf16, workers, expected_s):
+@pytest.mark.parametrize("float32, workers, expected_s", [(False, 1, 20.0), (True, 1, 30.0), (True, 2, 22.5)])
+def test_a_trainings_estimate_is_its_cost_a_grasp_and_longer_in_float32(float32, workers, expected_s):
     from types import SimpleNamespace
 
     from fagl_bench.methods import Cost
 
-    monkeypatch.setenv("FAGL_BENCH_BF16", bf16)
     spec = SimpleNamespace(cost=Cost(train_s=2.0, train_one_core_s=3.0, decide_s=0.5, float32_x=1.5))
     training = jobs_mod.Job("train", SimpleNamespace(spec=spec, budget=10))
     # 10 grasps x 2 s alone; x 1.5 in float32; side by side 10 x 3 s x 1.5 shared by 2 workers
-    assert training.estimate_s(workers) == pytest.approx(expected_s)
+    assert training.estimate_s(workers, float32) == pytest.approx(expected_s)
     evaluation = jobs_mod.Job("evaluate", SimpleNamespace(spec=spec, attempts=4, scenario="cluttered"))
-    assert evaluation.estimate_s() == pytest.approx(4 * (1.0 + 0.5))  # precision does not scale it
+    assert evaluation.estimate_s(1, float32) == pytest.approx(4 * (1.0 + 0.5))  # precision does not scale it
+
+
+def test_the_plan_prices_its_trainings_in_the_precision_this_machine_computes(tmp_path, monkeypatch):
+    from fagl_bench.protocol import networks
+
+    monkeypatch.setattr(networks, "STUDIES", tmp_path / "none")  # nothing published: the training runs
+    args = ["reproduce", "--method", "fagl", "--no-ablations", "--seeds", "1", "--dry-run", "--results", str(tmp_path)]
+    minutes = {}
+    for choice in ("always", "never"):  # FAGL_BENCH_BF16: bf16 forced, or float32
+        output = runner.invoke(app, args, env={"COLUMNS": "200", "FAGL_BENCH_BF16": choice}).output
+        minutes[choice] = int(output.split("about ")[-1].split()[0])
+    # FAGL's 900 grasps at 0.51 s (bf16) are 7.65 min of the plan; in float32 2.4 x that, 18.36
+    assert minutes["never"] - minutes["always"] in (10, 11)  # 10.7, each side rounded
 
 
 def test_with_two_workers_the_trainings_run_side_by_side_before_the_evaluations(tmp_path):

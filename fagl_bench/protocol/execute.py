@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
-from fagl_bench.learning.device import resolve_device
+from fagl_bench.learning.device import precision, resolve_device
 from fagl_bench.protocol.execution import SERIAL, Execution
 from fagl_bench.protocol.jobs import Job, job_done, job_progress, remaining_s, unneeded
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
@@ -55,6 +55,7 @@ def run_study(
     ResultStore.open(results)
     how = replace(how, device=resolve_device(how.device))
     workers, device, ray_address = how.workers, how.device, how.ray_address
+    float32 = precision(device) == "float32"  # the estimates' trainings take float32_x as long
 
     def execute(job: Job) -> None:
         if job.kind == "train":
@@ -72,20 +73,21 @@ def run_study(
     jobs = [j for j in jobs if not unneeded(j, jobs, results, retrain)]
     trainings = [j for j in jobs if j.kind == "train" and not job_done(j, results, retrain)]
     if trainings and (ray_address or (workers > 1 and len(trainings) > 1)):
-        spent, estimated = _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address)
+        spent, estimated = _train_side_by_side(jobs, trainings, results, how, report, float32)
     for i, job in enumerate(jobs):
         if job_done(job, results, retrain):
             continue
         speed = spent / estimated if estimated > 0 else 1.0
         if report:
             report(
-                f"[{i + 1}/{len(jobs)}] {job.kind} {job.name}", remaining_s(jobs[i:], results, speed, workers, retrain)
+                f"[{i + 1}/{len(jobs)}] {job.kind} {job.name}",
+                remaining_s(jobs[i:], results, speed, workers, retrain, float32),
             )
         share = 1.0 - job_progress(job, results, retrain)
         t0 = time.perf_counter()
         execute(job)
         spent += time.perf_counter() - t0
-        estimated += job.estimate_s() * share  # a job run here runs alone
+        estimated += job.estimate_s(1, float32) * share  # a job run here runs alone
     return time.perf_counter() - start
 
 
@@ -96,7 +98,7 @@ def _train(config: TrainConfig, results: str, device: str = "cpu") -> None:
     train(config, Path(results), device=device)
 
 
-def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_address) -> tuple[float, float]:
+def _train_side_by_side(jobs, trainings, results, how: Execution, report, float32: bool) -> tuple[float, float]:
     """The trainings left, `workers` at a time in spawned processes (or as Ray tasks, as many at a
     time as the cluster has room for), longest first; returns the phase's (wall seconds,
     estimated seconds) for the estimates that follow."""
@@ -104,14 +106,18 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
 
     from fagl_bench.protocol.workers import TaskPool
 
+    workers, device, ray_address = how.workers, how.device, how.ray_address
+
     def left(job: Job) -> float:
-        return job.estimate_s(workers) * (1.0 - job_progress(job, results))
+        return job.estimate_s(workers, float32) * (1.0 - job_progress(job, results))
 
     trainings = sorted(trainings, key=left, reverse=True)
     estimated = sum(left(j) for j in trainings)
     if report:
         at_a_time = "as Ray tasks" if ray_address else f"{workers} at a time"
-        report(f"training {len(trainings)} runs, {at_a_time}", remaining_s(jobs, results, 1.0, workers))
+        report(
+            f"training {len(trainings)} runs, {at_a_time}", remaining_s(jobs, results, 1.0, workers, float32=float32)
+        )
     t0 = time.perf_counter()
     pool = TaskPool(workers, ray_address, num_gpus=1 if device == "cuda" else 0)
     try:
@@ -124,7 +130,7 @@ def _train_side_by_side(jobs, trainings, results, workers, report, device, ray_a
                 if report:
                     progressed = estimated - sum(left(j) for j in running.values())
                     speed = (time.perf_counter() - t0) / max(progressed, 1e-9)
-                    report(f"trained {job.name}", remaining_s(jobs, results, speed, workers))
+                    report(f"trained {job.name}", remaining_s(jobs, results, speed, workers, float32=float32))
     except BaseException:
         # a failed training or Ctrl-C ends the study now: the trainings beside it keep their last
         # checkpoint (every 50 grasps) and resume from it; the queued ones are not started

@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from fagl_bench.learning.device import precision
 from fagl_bench.protocol.checkpoints import checkpoint_dir, has_checkpoint, published_source
 from fagl_bench.protocol.runs import EvalConfig, TrainConfig
 from fagl_bench.protocol.store import ResultStore, read_parquet
@@ -27,11 +26,12 @@ class Job:
     def name(self) -> str:
         return self.config.run_id
 
-    def estimate_s(self, workers: int = 1) -> float:
-        """Seconds of wall time; with `workers` > 1 a training's share of the parallel phase."""
+    def estimate_s(self, workers: int = 1, float32: bool = False) -> float:
+        """Seconds of wall time; with `workers` > 1 a training's share of the parallel phase; a
+        training `float32_x` times longer where the networks compute in `float32` (not bf16)."""
         c, cost = self.config, self.config.spec.cost
         if self.kind == "train":
-            slower = cost.float32_x if precision("cpu") == "float32" else 1.0
+            slower = cost.float32_x if float32 else 1.0
             if workers > 1:  # its share of `workers` side by side
                 return cost.train_one_core_s * slower * c.budget / workers
             return cost.train_s * slower * c.budget
@@ -71,11 +71,13 @@ def job_progress(job: Job, results: Path, retrain: bool = False) -> float:
     return min(manifest.get("attempts_done", 0) / job.config.attempts, 1.0)
 
 
-def remaining_s(jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1, retrain: bool = False) -> float:
+def remaining_s(
+    jobs: list[Job], results: Path, speed: float = 1.0, workers: int = 1, retrain: bool = False, float32: bool = False
+) -> float:
     """Seconds left: each job's estimate times its unfinished share, scaled by the measured speed
     (actual / estimated seconds over the jobs this study has run so far). Trainings run side by
     side while more than one is left (`run_study`)."""
     left = {id(job): 1.0 - job_progress(job, results, retrain) for job in jobs}
     trainings = sum(job.kind == "train" and left[id(job)] > 0 for job in jobs)
     side_by_side = min(workers, trainings) if trainings > 1 else 1
-    return speed * sum(job.estimate_s(side_by_side) * left[id(job)] for job in jobs)
+    return speed * sum(job.estimate_s(side_by_side, float32) * left[id(job)] for job in jobs)
