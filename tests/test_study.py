@@ -188,3 +188,22 @@ def test_table_iii_tables_every_tolerance_at_the_seeds_they_all_hold(tmp_path):
     clutter = table[table["scenario"] == "cluttered"].set_index("method")
     assert clutter.loc["fagl-lite-quick-d1", "GSR"] == pytest.approx(7 / 30)
     assert set(table["seeds"]) == {1}
+
+
+def test_the_component_grid_tables_every_variant_at_the_seeds_they_all_hold(tmp_path):
+    # the shipped quick rebuild: FAGL as published at seeds 0-2, its angle-head control at seed 0
+    # alone; the grid sets the published FAGL's seed 0 beside it (seen cluttered GSR 7 of 30, where
+    # its three seeds pool 22 of 90), as the differences under it do
+    from pathlib import Path
+
+    from fagl_bench.report.tables import stored_rows
+
+    rows = stored_rows(Path(__file__).resolve().parents[1] / "results" / "studies" / "quick")
+    components = rows[(rows["method"] == "fagl") & (rows["delta"] == 1.0)]
+    assert set(components.loc[components["label"] == "fagl-lite-quick-d1-turned", "seed"]) == {0}  # the premise
+    template = EvalConfig.of("fagl", "single", profile="quick")
+    outputs._components(tmp_path, components, template)
+    grid = (tmp_path / "components.md").read_text().split("\n\n")[0]
+    published = next(line for line in grid.splitlines() if line.startswith("| fagl-lite-quick-d1 |"))
+    cells = [c.strip() for c in published.split("|")]
+    assert cells[12].startswith("0.23 [") and cells[16] == "2"  # cluttered GSR 7/30 over seed 0's 2 piles

@@ -99,12 +99,17 @@ def _object_set_tables(folder: Path, base: pd.DataFrame, template: EvalConfig, o
             (folder / f"versus_{SUBJECT}_{name}.csv").write_text(comparison.to_csv(index=False))
 
 
+def _at_seeds_all_hold(rows: pd.DataFrame, by: str) -> pd.DataFrame:
+    """The rows of the seeds every group of `by` holds: a variant trained at seed 0 alone sits
+    beside the published method's seed 0, not its seeds pooled."""
+    held = [set(group["seed"]) for _, group in rows.groupby(by)]
+    return rows[rows["seed"].isin(set.intersection(*held))] if held else rows
+
+
 def _table_iii(folder: Path, subject: pd.DataFrame) -> None:
-    """Table III: the subject trained under each tolerance, at the seeds every tolerance holds (a
-    delta trained at seed 0 alone sits beside delta 1's seed 0), and what each delta changes."""
-    held = [set(group["seed"]) for _, group in subject.groupby("delta")]
-    if held:
-        subject = subject[subject["seed"].isin(set.intersection(*held))]
+    """Table III: the subject trained under each tolerance, at the seeds every tolerance holds,
+    and what each delta changes."""
+    subject = _at_seeds_all_hold(subject, "delta")
     ablation, tolerances = summarize(subject, "seen"), tolerance_effects(subject)
     (folder / "table_III.md").write_text(
         to_markdown(ablation, paper_cells("seen", ablation=True), ablation_label)
@@ -117,10 +122,12 @@ def _table_iii(folder: Path, subject: pd.DataFrame) -> None:
 
 
 def _components(folder: Path, components: pd.DataFrame, template: EvalConfig) -> None:
-    """The grid of the subject's variants (MethodSpec.variants) and what each carries."""
-    grid = summarize(components, "seen")
+    """The grid of the subject's variants (MethodSpec.variants) at the seeds every variant holds,
+    and what each carries."""
+    seen = _at_seeds_all_hold(components[components["objects"] == "seen"], "label")
+    grid = summarize(seen, "seen")
     fields = component_grid(template.spec, [v.field for v in template.spec.variants])
-    effects = field_effects(components[components["objects"] == "seen"], template, fields, "component")
+    effects = field_effects(seen, template, fields, "component")
     (folder / "components.md").write_text(to_markdown(grid) + "\n\n" + effects_markdown(effects) + "\n")
     (folder / "components.csv").write_text(effects.to_csv(index=False))
 
