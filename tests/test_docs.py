@@ -137,6 +137,24 @@ def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
         assert to_csv(table) == (folder / f"table_{number}.csv").read_text(), objects
 
 
+def test_the_quick_studys_outputs_are_what_reproduce_writes_from_its_rows(tmp_path):
+    # results/studies/quick ships every table `reproduce` writes (Tables I-III, the components'
+    # grid, FAGL against each peer, the outcomes): each committed file is what `write_outputs`
+    # makes of the committed rows alone, byte for byte, so none was typed in or left from a draw
+    import shutil
+
+    from fagl_bench.report.outputs import write_outputs
+
+    folder = ROOT / "results" / "studies" / "quick"
+    shutil.copy(folder / ".fagl-bench.json", tmp_path)
+    shutil.copytree(folder / "runs", tmp_path / "runs")
+    written = write_outputs(tmp_path, "quick", "lite", 3)
+    names = sorted(p.name for p in written.iterdir() if p.suffix in (".md", ".csv", ".json"))
+    assert {"table_III.csv", "components.csv", "table_I.md"} <= set(names)
+    for name in names:
+        assert (written / name).read_text() == (folder / name).read_text(), name
+
+
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
     # results/studies/noise ships its rows (a results folder, no checkpoints): the committed
     # robustness table is `table --by camera` over them, not numbers typed in
