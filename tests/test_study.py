@@ -178,10 +178,11 @@ def test_table_iii_tables_every_tolerance_at_the_seeds_they_all_hold(tmp_path):
 
     import pandas as pd
 
+    from fagl_bench.report.labels import published
     from fagl_bench.report.tables import stored_rows
 
     rows = stored_rows(Path(__file__).resolve().parents[1] / "results" / "studies" / "quick")
-    subject = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen")]
+    subject = rows[(rows["method"] == "fagl") & (rows["objects"] == "seen") & published(rows)]  # as write_outputs
     assert set(subject.loc[subject["delta"] == 1.0, "seed"]) == {0, 1, 2}  # the premise
     outputs._table_iii(tmp_path, subject)
     table = pd.read_csv(tmp_path / "table_III.csv")
