@@ -155,6 +155,27 @@ def test_the_quick_studys_outputs_are_what_reproduce_writes_from_its_rows(tmp_pa
         assert (written / name).read_text() == (folder / name).read_text(), name
 
 
+def test_the_quick_studys_components_and_table_iii_are_the_committed_ones():
+    # docs/results.md's Table III (one cell per tolerance and scenario) and the two tables of
+    # differences beside it (the components', each tolerance's): the quick study's committed files
+    results = (ROOT / "docs" / "results.md").read_text()
+    section = results[results.index("**FAGL's components and Table III**") :]
+    folder = ROOT / "results" / "studies" / "quick"
+    table = pd.read_csv(folder / "table_III.csv")
+    rows = table_rows(section, "| delta | single | scattered | cluttered |")
+    assert [row[0] for row in rows] == ["0.5", "1", "2"]
+    for delta, *cells in rows:
+        mine = table[table["method"] == f"fagl-lite-quick-d{delta}"]
+        for scenario, cell in zip(SCENARIOS, cells):
+            assert CELL.match(cell).groups() == stored_cell(mine, "fagl", scenario), (delta, scenario)
+    # components: inputs, feedback and angles; tolerances: 0.5 and 2 against 1; x 3 scenarios
+    for name, key, count in (("components.md", "| component |", 9), ("table_III.md", "| delta | scenario |", 6)):
+        lines = [*(folder / name).read_text().splitlines(), ""]
+        start = next(i for i, line in enumerate(lines) if line.startswith(key))
+        block = lines[start : lines.index("", start)]
+        assert len(block) == 2 + count and "\n".join(block) in section, name
+
+
 def test_the_noise_studys_tables_are_what_its_committed_rows_give():
     # results/studies/noise ships its rows (a results folder, no checkpoints): the committed
     # robustness table is `table --by camera` over them, not numbers typed in
