@@ -128,6 +128,24 @@ def test_the_reference_studies_join_a_folders_rows_without_replacing_its_own(tmp
     assert set(with_references(mine, tmp_path, seeds=2)["seed"]) == {0, 1}  # `table --seeds 2` on both
 
 
+def test_a_run_two_reference_studies_hold_is_read_from_the_first(tmp_path):
+    # `paper-f32` trains seed 0 of `paper` again in float32: its 5 successes stand in for the
+    # 25 of `paper`'s run of the same id; `paper`'s seed 1, which the control lacks, still joins
+    from fagl_bench.report.gap import with_references
+
+    mine = seed_rows("fagl-lite-paper-d1-paper", (3,), "paper")
+    control = seed_rows("fagl-lite-paper-d1", (5,), "strict")
+    theirs = seed_rows("fagl-lite-paper-d1", (25, 20), "strict")
+    for name, rows in (("paper-f32", control), ("paper", theirs)):
+        store = ResultStore.open(tmp_path / name)
+        for run, run_rows in rows.groupby("run_id"):
+            store.write_rows(run, run_rows.to_dict("records"))
+    joined = with_references(mine, tmp_path)
+    strict = joined[joined["label"] == "fagl-lite-paper-d1"]
+    assert strict.groupby("seed")["g"].sum().to_dict() == {0: 5, 1: 20}
+    assert len(strict) == len(control) + len(theirs[theirs["seed"] == 1])  # no run read twice
+
+
 def test_a_folder_without_the_papers_setting_gets_one_clear_line(tmp_path):
     from typer.testing import CliRunner
 

@@ -42,7 +42,9 @@ from fagl_bench.report.tables import cell_strata, run_precisions, stored_rows
 from fagl_bench.report.versus import MIN_SEEDS, verdict
 
 SCENARIO = "cluttered"
-REFERENCES = ("paper", "quick-paper")  # the committed studies of the strict rule's and the quick budget's rows
+# the committed studies of the strict rule's and the quick budget's rows, the first holding a run
+# read for it: `paper-f32` trains some of `paper`'s runs again in float32 (its precision control)
+REFERENCES = ("paper-f32", "paper", "quick-paper")
 # a setting: (budget, rule at evaluation, rule in training); the paper's is its budget and its rule
 SETTING = ("paper", "paper", "paper")
 # (candidate, what is compared, the setting measured, the setting it is measured against)
@@ -60,14 +62,17 @@ def with_references(
     rows: pd.DataFrame, studies: Path = STUDIES, seeds: int | None = None, folder: Path | None = None
 ) -> pd.DataFrame:
     """A folder's rows and the committed reference studies' (REFERENCES; of seeds 0..seeds-1 if
-    given), the folder's own run kept where both hold it; each with its run's `precision` (from
-    the manifests of `folder`, the folder's rows were read from, and of each study)."""
+    given), each run read from the first that holds it, the folder itself before every study; each
+    with its run's `precision` (from the manifests of `folder`, the folder's rows were read from,
+    and of each study)."""
     mine = _with_precision(rows, folder)
-    theirs = []
+    theirs, taken = [], set(rows["run_id"])
     for name in REFERENCES:
         if (studies / name).is_dir():
             study = stored_rows(studies / name, seeds)
-            theirs.append(_with_precision(study[~study["run_id"].isin(rows["run_id"])], studies / name))
+            study = study[~study["run_id"].isin(taken)]
+            taken |= set(study["run_id"])
+            theirs.append(_with_precision(study, studies / name))
     return pd.concat([mine, *theirs], ignore_index=True)
 
 
