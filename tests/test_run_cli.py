@@ -107,6 +107,18 @@ def test_table_of_an_empty_store(tmp_path):
     assert_one_line_error(invoke("table", "--results", tmp_path / "none"), "holds no fagl-bench results")
 
 
+def test_table_of_a_folder_that_holds_only_shipped_studies_names_them(tmp_path):
+    # a fresh clone's results/: its README and studies/, no runs of its own yet
+    (tmp_path / "README.md").write_text("# results/\n")
+    for name in ("quick", "paper"):
+        (tmp_path / "studies" / name).mkdir(parents=True)
+        (tmp_path / "studies" / name / ".fagl-bench.json").write_text('{"suite": "fagl-bench", "format": 1}\n')
+    (tmp_path / "studies" / "notes").mkdir()  # no marker: not a study
+    result = invoke("table", "--results", tmp_path)
+    assert_one_line_error(result, "holds no fagl-bench results yet")
+    assert result.output.strip().endswith(f"--results {tmp_path / 'studies'}/NAME: paper, quick")
+
+
 def test_methods_lists_every_built_in_method_with_its_inputs_and_whether_it_learns():
     result = invoke("methods")
     assert result.exit_code == 0, result.output
