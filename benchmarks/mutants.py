@@ -137,6 +137,12 @@ MUTANTS = (
            'if not all(sides) or sides[0] == sides[1]:', 'if True:'),
     Mutant("float32 trainings priced as bf16", "test_study", "fagl_bench/protocol/jobs.py",
            'slower = cost.float32_x if float32 else 1.0', 'slower = 1.0'),
+    Mutant("Table III pools seeds a variant lacks", "test_docs", "fagl_bench/report/outputs.py",
+           'return rows[rows["seed"].isin(set.intersection(*held))] if held else rows', 'return rows'),
+    Mutant("a run two studies hold read twice", "test_gap", "fagl_bench/report/gap.py",
+           'study = study[~study["run_id"].isin(taken)]', 'study = study'),
+    Mutant("a fresh results/ names no studies", "test_run_cli", "fagl_bench/protocol/store.py",
+           'if (d / MARKER).exists())', ')'),
 )  # fmt: skip
 
 
