@@ -143,6 +143,8 @@ MUTANTS = (
            'study = study[~study["run_id"].isin(taken)]', 'study = study'),
     Mutant("a fresh results/ names no studies", "test_run_cli", "fagl_bench/protocol/store.py",
            'if (d / MARKER).exists())', ')'),
+    Mutant("--no-ablations tables no ablation", "test_docs", "fagl_bench/cli.py",
+           'labels = {job.config.label for job in tabled}', 'labels = {job.config.label for job in jobs}'),
 )  # fmt: skip
 
 

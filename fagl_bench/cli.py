@@ -220,7 +220,7 @@ def reproduce(
     fit_gripper: opt.FitOption = False,
     camera_noise: opt.CameraNoiseOption = "none",
     train_noise: opt.TrainNoiseOption = "none",
-    ablations: Annotated[bool, typer.Option(help="Train FAGL's tolerance and component ablations too.")] = True,
+    ablations: Annotated[bool, typer.Option(help="Train FAGL's ablations too (off: stored ones still tabled).")] = True,
     dry_run: Annotated[bool, typer.Option(help="Print the plan and the time estimate only.")] = False,
     retrain: opt.RetrainOption = False,
 ) -> None:
@@ -234,17 +234,16 @@ def reproduce(
 
     specs = resolve_methods(method)
     fields = door.overrides(sets)
-    jobs = study.plan(
-        profile, seeds, attempts, net, specs, explore, ablations, fields, success, tuple(objects), fit_gripper,
-        camera_noise, train_noise,
-    )  # fmt: skip
+    args = (fields, success, tuple(objects), fit_gripper, camera_noise, train_noise)
+    jobs = study.plan(profile, seeds, attempts, net, specs, explore, ablations, *args)
     how = Execution(workers, ray, device, retrain=retrain)
     execute.check_execution(results, how, tuple(objects), fit_gripper)
     print_study_plan(jobs, results, how, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
     wall = execute.run_study(jobs, results, how, report, partial(_run, results=results, how=how))
-    labels = {job.config.label for job in jobs}
+    tabled = study.plan(profile, seeds, attempts, net, specs, explore, True, *args)  # stored ablations too
+    labels = {job.config.label for job in tabled}
     noise = dict(train_noise=train_noise, camera_noise=camera_noise)
     held_out = tuple(objects)
     folder = outputs.write_outputs(results, profile, net, seeds, explore, fields, labels, success, held_out, **noise)

@@ -139,16 +139,21 @@ def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
 
 def test_the_quick_studys_outputs_are_what_reproduce_writes_from_its_rows(tmp_path):
     # results/studies/quick ships every table `reproduce` writes (Tables I-III, the components'
-    # grid, FAGL against each peer, the outcomes): each committed file is what `write_outputs`
-    # makes of the committed rows alone, byte for byte, so none was typed in or left from a draw
+    # grid, FAGL against each peer, the outcomes): each committed file is what `reproduce
+    # --no-ablations` makes of the committed rows alone, byte for byte (nothing left to play; the
+    # ablations' stored rows tabled, not trained), so none was typed in or left from a draw
     import shutil
 
-    from fagl_bench.report.outputs import write_outputs
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
 
     folder = ROOT / "results" / "studies" / "quick"
     shutil.copy(folder / ".fagl-bench.json", tmp_path)
     shutil.copytree(folder / "runs", tmp_path / "runs")
-    written = write_outputs(tmp_path, "quick", "lite", 3)
+    result = CliRunner().invoke(app, ["reproduce", "--no-ablations", "--results", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    written = tmp_path / "studies" / "quick"
     names = sorted(p.name for p in written.iterdir() if p.suffix in (".md", ".csv", ".json"))
     assert {"table_III.csv", "components.csv", "table_I.md"} <= set(names)
     for name in names:
