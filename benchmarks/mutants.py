@@ -143,6 +143,8 @@ MUTANTS = (
            'study = study[~study["run_id"].isin(taken)]', 'study = study'),
     Mutant("a fresh results/ names no studies", "test_run_cli", "fagl_bench/protocol/store.py",
            'if (d / MARKER).exists())', ')'),
+    Mutant("a study's lock file makes it foreign", "test_run_cli", "fagl_bench/protocol/store.py",
+           'if f.is_file() and f.name not in LOCK_FILES]', 'if f.is_file()]'),
     Mutant("--no-ablations tables no ablation", "test_docs", "fagl_bench/cli.py",
            'labels = {job.config.label for job in tabled}', 'labels = {job.config.label for job in jobs}'),
 )  # fmt: skip

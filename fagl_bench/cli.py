@@ -236,13 +236,13 @@ def reproduce(
     fields = door.overrides(sets)
     args = (fields, success, tuple(objects), fit_gripper, camera_noise, train_noise)
     jobs = study.plan(profile, seeds, attempts, net, specs, explore, ablations, *args)
+    tabled = study.plan(profile, seeds, attempts, net, specs, explore, True, *args)  # stored ablations too
     how = Execution(workers, ray, device, retrain=retrain)
     execute.check_execution(results, how, tuple(objects), fit_gripper)
     print_study_plan(jobs, results, how, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
     if dry_run:
         return
     wall = execute.run_study(jobs, results, how, report, partial(_run, results=results, how=how))
-    tabled = study.plan(profile, seeds, attempts, net, specs, explore, True, *args)  # stored ablations too
     labels = {job.config.label for job in tabled}
     noise = dict(train_noise=train_noise, camera_noise=camera_noise)
     held_out = tuple(objects)

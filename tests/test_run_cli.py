@@ -93,6 +93,8 @@ def test_the_shipped_results_folder_opens_and_foreign_files_in_studies_do_not(tm
         target = tmp_path / "ok" / path.relative_to(shipped)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(path, target)
+    for lock in (".lock", ".lock.pid"):  # a run's writer lock, left by `share` or a run in a study
+        (tmp_path / "ok" / "studies" / "quick" / lock).write_text("")
     ResultStore.open(tmp_path / "ok")
     assert (tmp_path / "ok" / MARKER).exists()
     odd = tmp_path / "odd" / "studies" / "quick" / "thesis.tex"

@@ -38,6 +38,7 @@ IGNORABLE = {"README.md", ".gitkeep", ".DS_Store"}
 # what `reproduce` writes under studies/, and what git ships there: tables, figures, the rows
 # (a store's runs, with its marker) and the published networks (protocol/networks.py) of a study
 STUDY_TABLES = {".md", ".csv", ".json", ".png", ".parquet", ".safetensors"}
+LOCK_FILES = (".lock", ".lock.pid")  # a run's writer lock (folder_lock), left beside its rows
 
 
 class ResultsError(FaglError):
@@ -89,7 +90,8 @@ def _foreign(root: Path) -> list[str]:
     the ignorable files and a `studies/` of tables (the README's studies ship in results/)."""
 
     def tables_only(path: Path) -> bool:
-        return path.is_dir() and all(f.suffix in STUDY_TABLES for f in path.rglob("*") if f.is_file())
+        files = [f for f in path.rglob("*") if f.is_file() and f.name not in LOCK_FILES]
+        return path.is_dir() and all(f.suffix in STUDY_TABLES for f in files)
 
     return [p.name for p in root.iterdir() if p.name not in IGNORABLE and not (p.name == "studies" and tables_only(p))]
 
@@ -98,7 +100,7 @@ def _foreign(root: Path) -> list[str]:
 def folder_lock(folder: Path, what: str, wait: bool = False) -> Iterator[None]:
     """Hold the lock of a folder that one process writes (a run, a training's checkpoints)."""
     folder.mkdir(parents=True, exist_ok=True)
-    lock, pid_file = FileLock(folder / ".lock", timeout=-1 if wait else 0), folder / ".lock.pid"
+    lock, pid_file = FileLock(folder / LOCK_FILES[0], timeout=-1 if wait else 0), folder / LOCK_FILES[1]
     try:
         lock.acquire()
     except Timeout:
