@@ -154,12 +154,8 @@ class ResultStore:
                 f"{root} was not written by fagl-bench (it has files but no {MARKER}); choose another --results folder"
             )
         if not create:
-            shipped = sorted(d.name for d in (root / "studies").glob("*/") if (d / MARKER).exists())
-            hint = (
-                f"; its studies are tabled with --results {root / 'studies'}/NAME: {', '.join(shipped)}"
-                if shipped
-                else ""
-            )
+            shipped = ", ".join(sorted(d.name for d in (root / "studies").glob("*/") if (d / MARKER).exists()))
+            hint = f"; its studies are tabled with --results {root / 'studies'}/NAME: {shipped}" if shipped else ""
             raise ResultsError(f"{root} holds no fagl-bench results yet{hint}")
         writable_folder(root, "--results")
         _atomic_write(marker, json.dumps({"suite": "fagl-bench", "format": STORE_FORMAT}) + "\n")
