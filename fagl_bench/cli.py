@@ -236,7 +236,7 @@ def reproduce(
     fields = door.overrides(sets)
     args = (fields, success, tuple(objects), fit_gripper, camera_noise, train_noise)
     jobs = study.plan(profile, seeds, attempts, net, specs, explore, ablations, *args)
-    tabled = study.plan(profile, seeds, attempts, net, specs, explore, True, *args)  # stored ablations too
+    tabled = jobs if ablations else study.plan(profile, seeds, attempts, net, specs, explore, True, *args)
     how = Execution(workers, ray, device, retrain=retrain)
     execute.check_execution(results, how, tuple(objects), fit_gripper)
     print_study_plan(jobs, results, how, f"study '{profile}' ({net}, {seeds} seed(s), {attempts} attempts/cell)")
