@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import platform
 
 import pytest
 import torch
@@ -11,7 +12,7 @@ from typer.testing import CliRunner
 from fagl_bench.cli import app
 from fagl_bench.errors import FaglError
 from fagl_bench.learning.checkpoint import load_checkpoint
-from fagl_bench.learning.device import precision, resolve_device
+from fagl_bench.learning.device import host_cpu, precision, resolve_device
 from fagl_bench.protocol.checkpoints import final_checkpoint
 from fagl_bench.protocol.runs import TrainConfig
 from fagl_bench.protocol.train import load_trained, train
@@ -44,6 +45,7 @@ def test_a_checkpoint_records_its_device_and_loads_on_the_cpu(tmp_path):
     meta = load_checkpoint(final_checkpoint(tmp_path, config))["meta"]
     assert meta["device"] == resolve_device("auto")
     assert meta["precision"] == precision(meta["device"])
+    assert meta["cpu"] == host_cpu() != ""
     method = load_trained(tmp_path, config, device="cpu")
     assert method.device == "cpu" and next(method.dqn.online.parameters()).device.type == "cpu"
 
@@ -98,4 +100,15 @@ def test_a_bad_bf16_choice_is_one_line_and_manifests_record_the_precision(monkey
     monkeypatch.setenv("FAGL_BENCH_BF16", "never")
     assert CliRunner().invoke(app, args).exit_code == 0
     (manifest,) = (tmp_path / "runs").glob("*/manifest.json")
-    assert json.loads(manifest.read_text())["precision"] == "float32"
+    record = json.loads(manifest.read_text())
+    assert record["precision"] == "float32" and record["cpu"] == host_cpu()
+
+
+def test_the_host_cpu_is_the_first_model_name_of_cpuinfo(tmp_path):
+    info = tmp_path / "cpuinfo"
+    info.write_text(
+        "processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel\t\t: 1\nmodel name\t: AMD EPYC 7B13 64-Core Processor\n"
+        "\nprocessor\t: 1\nmodel name\t: another\n"
+    )
+    assert host_cpu(info) == "AMD EPYC 7B13 64-Core Processor"  # not 'model' (1), not the second core's
+    assert host_cpu(tmp_path / "absent") == (platform.processor() or "unknown")

@@ -5,7 +5,7 @@ host, so a method's grasps on the CPU and on a GPU differ only by floating-point
 runs in bf16 where the device computes bf16 natively (a GPU that supports it; a CPU whose oneDNN
 has bf16 kernels: AVX-512 or AMX) and float32 elsewhere: on an AVX2-only CPU, torch emulates bf16
 convolutions 5-30x slower than float32 (benchmarks/precision.py). FAGL_BENCH_BF16=always or never
-overrides the choice; manifests and checkpoints record the precision used. Host batches go to a
+overrides the choice; manifests and checkpoints record the precision used and the host's CPU. Host batches go to a
 GPU through pinned memory.
 Checkpoints are written from and loaded onto either (read onto the CPU with weights_only=True, then
 copied into the model wherever it lives).
@@ -14,8 +14,10 @@ copied into the model wherever it lives).
 from __future__ import annotations
 
 import os
+import platform
 from contextlib import AbstractContextManager
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -68,6 +70,20 @@ def uses_bf16(device: str, enabled: bool = True) -> bool:
 def precision(device: str) -> str:
     """What the networks that ask for bf16 compute in here: 'bf16' or 'float32' (for manifests)."""
     return "bf16" if uses_bf16(device) else "float32"
+
+
+@cache  # read once a process: every manifest a run writes records it
+def host_cpu(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The host's CPU model as the OS names it (Linux: /proc/cpuinfo's first 'model name'; elsewhere
+    platform.processor()), for manifests and checkpoints: a study says which CPU it ran on."""
+    try:
+        for line in cpuinfo.read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name":
+                return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
 
 
 def autocast(device: str, enabled: bool = True) -> AbstractContextManager:

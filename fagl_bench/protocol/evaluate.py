@@ -227,7 +227,7 @@ def manifest(
 ) -> dict:
     from importlib.metadata import version
 
-    from fagl_bench.learning.device import precision
+    from fagl_bench.learning.device import host_cpu, precision
 
     return {
         "suite": "fagl-bench",
@@ -241,6 +241,7 @@ def manifest(
         "wall_s": round(wall_s, 3),
         "device": device,  # where a learned method's networks ran (not part of the run's identity)
         "precision": precision(device),  # what they computed in there (learning/device.py)
+        "cpu": host_cpu(),  # the host's CPU model (the physics and, on the CPU, the networks)
         "physics": DEFAULT_WORLD.physics.as_dict(),
         "protocol": asdict(PROTOCOL),
         "feedback": asdict(config.labels),

@@ -165,6 +165,7 @@ def training_summary(meta: dict, log) -> dict:
         "precision": meta.get("precision"),
         "threads": meta.get("threads"),
         "device": meta.get("device"),
+        "cpu": meta.get("cpu"),
     }
     if len(log) and "g" in log:
         last = log.tail(100)

@@ -22,7 +22,7 @@ import pandas as pd
 from fagl_bench import __version__
 from fagl_bench.config import DEFAULT_WORLD
 from fagl_bench.errors import FaglError
-from fagl_bench.learning.device import precision, resolve_device
+from fagl_bench.learning.device import host_cpu, precision, resolve_device
 from fagl_bench.protocol import networks
 from fagl_bench.protocol.checkpoints import check_final, check_meta, checkpoint_dir, final_checkpoint
 from fagl_bench.protocol.collect import Collectors
@@ -261,6 +261,7 @@ def _save(method, path: Path, config: TrainConfig, position: dict, log_rows: lis
         "threads": torch.get_num_threads(),
         "device": getattr(method, "device", "cpu"),
         "precision": precision(getattr(method, "device", "cpu")),
+        "cpu": host_cpu(),
         "version": __version__,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
