@@ -191,11 +191,13 @@ def test_fcgqcnn_depth_bins_share_the_first_layer_exactly():
     assert torch.allclose(shared, direct, atol=1e-5)
 
 
-def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees():
+def test_fcgqcnn_crop_is_the_window_its_grid_cell_sees(monkeypatch):
     """A grid cell of the fully convolutional evaluation scores exactly the training crop centred
     where its window's centre lies: cell (i, j) of angle bin a is the padded turned frame's
     window from (4i, 4j), whose 46 pixels run from 4i - 23, so its centre is 4i - 0.5 (a crop's
     centre lies between its pixels 22 and 23), turned back by phi_a to the heightmap."""
+    monkeypatch.setenv("FAGL_BENCH_BF16", "never")  # the geometry, in one precision on every CPU (a
+    # CPU with native bf16 would score the grid in bf16 and the crops below in float32)
     method = make_method("fcgqcnn", MethodContext(seed=0), method_spec("fcgqcnn").make_config())
     generator = torch.Generator().manual_seed(0)
     with torch.no_grad():  # weights large enough that a pixel's shift or a wrong turn shows (an
