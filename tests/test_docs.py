@@ -120,6 +120,21 @@ def test_the_quick_studys_comparisons_are_the_committed_ones(study, objects):
     assert compare(rows, "fagl", objects).to_csv(index=False) == (folder / f"versus_fagl_{objects}.csv").read_text()
 
 
+@pytest.mark.parametrize("study", ["paper-setting", "paper-setting-90"])
+@pytest.mark.parametrize("objects", ["seen", "unseen"])
+def test_the_papers_setting_comparisons_are_what_its_rows_give(study, objects):
+    # the FAGL-minus-peer CSVs the README's verdict quotes at the paper's setting (30 attempts a
+    # cell a seed, and its cluttered cells at 90): each what the study's rows give, at 3 seeds
+    from fagl_bench.report.tables import stored_rows
+    from fagl_bench.report.versus import compare
+
+    folder = ROOT / "results" / "studies" / study
+    versus = compare(stored_rows(folder), "fagl", objects)
+    assert versus.to_csv(index=False) == (folder / f"versus_fagl_{objects}.csv").read_text()
+    learned = versus[versus["peer"].str.startswith(("ain", "fcgqcnn"))]
+    assert len(learned) == (2 if study.endswith("-90") else 6) and set(learned["seeds"]) == {"3/3"}
+
+
 @pytest.mark.parametrize("study", ["quick", "paper", "quick-paper", "quick-redraw"])
 def test_the_committed_tables_are_what_the_studys_committed_rows_give(study):
     # these studies ship their rows: Tables I and II are `table` over their rows at delta 1 (FAGL
@@ -303,10 +318,38 @@ def test_the_papers_setting_tables_are_what_its_rows_give(by, header):
     assert not copy[start + len(printed)].startswith("|")  # no row the study no longer gives
 
 
+PAPER_CELL = re.compile(r"(FAGL|AIN|FC-GQ-CNN) (\d\.\d\d / \d\.\d\d \[\d\.\d\d, \d\.\d\d\])")
+
+
+def test_the_readmes_paper_setting_line_quotes_the_reproduction_table():
+    # the verdict's line at the paper's setting summarises `table --by reproduction`: each
+    # "FAGL 0.82 / 0.60 [0.22, 0.98]" (the paper / the suite [95 %]) is a cell of that method's rows
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+
+    study = str(ROOT / "results" / "studies" / "paper-setting")
+    result = CliRunner().invoke(app, ["table", "--by", "reproduction", "--results", study, "--format", "markdown"])
+    assert result.exit_code == 0, result.output
+    names = {"FAGL": "fagl", "AIN": "ain", "FC-GQ-CNN": "fcgqcnn"}
+    readme = (ROOT / "README.md").read_text()
+    bullet = " ".join(next(b for b in readme.split("\n- ") if b.startswith("**The paper's setting")).split())
+    quoted = PAPER_CELL.findall(bullet)
+    assert {name for name, _ in quoted} == set(names)
+    for name, cell in quoted:
+        rows = [
+            r
+            for r in result.output.splitlines()
+            if r.startswith("| ") and r.split(" | ")[1].startswith(names[name] + "-")
+        ]
+        assert any(cell in r for r in rows), (name, cell)
+
+
 VERDICT_STUDIES = {
     "Quick budget, strict rule": ("quick-90", "quick"),
     "Quick budget, the paper's rule": ("quick-paper",),
     "The paper's budget (3000 grasps), strict rule": ("paper",),
+    "The paper's setting: 3000 grasps, the paper's rule": ("paper-setting-90", "paper-setting"),
 }
 
 
