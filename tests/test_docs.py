@@ -302,20 +302,24 @@ def test_the_survival_table_reads_the_committed_comparisons():
 def test_the_papers_setting_tables_are_what_its_rows_give(by, header):
     # docs/results.md's copies of `table --by reproduction` and `--by gap` on the committed
     # paper-setting study (the gap against the committed studies paper and quick-paper)
-    from typer.testing import CliRunner
-
-    from fagl_bench.cli import app
-
-    study = str(ROOT / "results" / "studies" / "paper-setting")
-    args = ["table", "--by", by, "--results", study, "--format", "markdown"]
-    result = CliRunner().invoke(app, args)
-    assert result.exit_code == 0, result.output
-    printed = [line for line in result.output.splitlines() if line.startswith("|")]
+    printed = paper_setting_table(by)
     assert printed[0] == header and len(printed) > 2
     copy = (ROOT / "docs" / "results.md").read_text().splitlines()
     start = copy.index(header)
     assert copy[start : start + len(printed)] == printed
     assert not copy[start + len(printed)].startswith("|")  # no row the study no longer gives
+
+
+def paper_setting_table(by: str) -> list[str]:
+    """The Markdown rows `fagl-bench table --by BY` prints for the committed paper-setting study."""
+    from typer.testing import CliRunner
+
+    from fagl_bench.cli import app
+
+    study = str(ROOT / "results" / "studies" / "paper-setting")
+    result = CliRunner().invoke(app, ["table", "--by", by, "--results", study, "--format", "markdown"])
+    assert result.exit_code == 0, result.output
+    return [line for line in result.output.splitlines() if line.startswith("|")]
 
 
 PAPER_CELL = re.compile(r"(FAGL|AIN|FC-GQ-CNN) (\d\.\d\d / \d\.\d\d \[\d\.\d\d, \d\.\d\d\])")
@@ -324,24 +328,14 @@ PAPER_CELL = re.compile(r"(FAGL|AIN|FC-GQ-CNN) (\d\.\d\d / \d\.\d\d \[\d\.\d\d, 
 def test_the_readmes_paper_setting_line_quotes_the_reproduction_table():
     # the verdict's line at the paper's setting summarises `table --by reproduction`: each
     # "FAGL 0.82 / 0.60 [0.22, 0.98]" (the paper / the suite [95 %]) is a cell of that method's rows
-    from typer.testing import CliRunner
-
-    from fagl_bench.cli import app
-
-    study = str(ROOT / "results" / "studies" / "paper-setting")
-    result = CliRunner().invoke(app, ["table", "--by", "reproduction", "--results", study, "--format", "markdown"])
-    assert result.exit_code == 0, result.output
+    printed = paper_setting_table("reproduction")
     names = {"FAGL": "fagl", "AIN": "ain", "FC-GQ-CNN": "fcgqcnn"}
     readme = (ROOT / "README.md").read_text()
     bullet = " ".join(next(b for b in readme.split("\n- ") if b.startswith("**The paper's setting")).split())
     quoted = PAPER_CELL.findall(bullet)
     assert {name for name, _ in quoted} == set(names)
     for name, cell in quoted:
-        rows = [
-            r
-            for r in result.output.splitlines()
-            if r.startswith("| ") and r.split(" | ")[1].startswith(names[name] + "-")
-        ]
+        rows = [r for r in printed if r.startswith("| ") and r.split(" | ")[1].startswith(names[name] + "-")]
         assert any(cell in r for r in rows), (name, cell)
 
 
